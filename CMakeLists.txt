@@ -1,0 +1,110 @@
+cmake_minimum_required(VERSION 3.16)
+project(rockscour LANGUAGES C CXX)
+
+# rockscour: YADE plugin with a Kokkos lattice-Boltzmann core.
+#
+# Targets:
+#   rockscour_core  static PIC library from pkg/**/*.cpp (INTERFACE if none)
+#   _core           pybind11 module from plugin/binding/*.cpp, written to
+#                   plugin/rockscour/ so `import rockscour._core` works
+# Options:
+#   ROCKSCOUR_SINGLE_PRECISION (OFF)   -> ROCKSCOUR_SINGLE_PRECISION=1
+#   ROCKSCOUR_NATIVE (ON)              -> -march=native
+#   ROCKSCOUR_FORCE_BUNDLED_KOKKOS (OFF)
+#   ROCKSCOUR_BUILD_TESTS (ON)         -> ctest test `pytest`
+#   ROCKSCOUR_PYTHON (/usr/bin/python3)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+include(RockscourOptions)
+include(RockscourPython)
+include(RockscourKokkos)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(VTK COMPONENTS CommonCore CommonDataModel IOXML REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+message(STATUS "rockscour: Eigen ${Eigen3_VERSION}, VTK ${VTK_VERSION}, OpenMP ${OpenMP_CXX_VERSION}")
+
+# ---------------------------------------------------------------------------
+# rockscour_core
+# ---------------------------------------------------------------------------
+file(GLOB_RECURSE ROCKSCOUR_CORE_SOURCES CONFIGURE_DEPENDS
+  "${CMAKE_CURRENT_SOURCE_DIR}/pkg/*.cpp")
+
+if(ROCKSCOUR_CORE_SOURCES)
+  add_library(rockscour_core STATIC ${ROCKSCOUR_CORE_SOURCES})
+  set_target_properties(rockscour_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set(_rs_vis PUBLIC)
+else()
+  message(STATUS "rockscour: no pkg/**/*.cpp yet; rockscour_core is an INTERFACE library")
+  add_library(rockscour_core INTERFACE)
+  set(_rs_vis INTERFACE)
+endif()
+add_library(rockscour::core ALIAS rockscour_core)
+
+target_include_directories(rockscour_core ${_rs_vis} "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_features(rockscour_core ${_rs_vis} cxx_std_17)
+target_link_libraries(rockscour_core ${_rs_vis}
+  Kokkos::kokkos Eigen3::Eigen ${VTK_LIBRARIES} OpenMP::OpenMP_CXX)
+if(ROCKSCOUR_SINGLE_PRECISION)
+  target_compile_definitions(rockscour_core ${_rs_vis} ROCKSCOUR_SINGLE_PRECISION=1)
+endif()
+
+# ---------------------------------------------------------------------------
+# _core (pybind11 module) -> plugin/rockscour/_core.<abi>.so
+# ---------------------------------------------------------------------------
+file(GLOB ROCKSCOUR_BINDING_SOURCES CONFIGURE_DEPENDS
+  "${CMAKE_CURRENT_SOURCE_DIR}/plugin/binding/*.cpp")
+set(ROCKSCOUR_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/plugin/rockscour")
+
+if(ROCKSCOUR_BINDING_SOURCES)
+  pybind11_add_module(_core ${ROCKSCOUR_BINDING_SOURCES})
+  target_link_libraries(_core PRIVATE rockscour_core)
+  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ROCKSCOUR_MODULE_DIR}")
+  foreach(_cfg IN ITEMS Debug Release RelWithDebInfo MinSizeRel)
+    string(TOUPPER ${_cfg} _CFG)
+    set_target_properties(_core PROPERTIES
+      LIBRARY_OUTPUT_DIRECTORY_${_CFG} "${ROCKSCOUR_MODULE_DIR}")
+  endforeach()
+  set(_rs_vtk_targets _core)
+else()
+  message(STATUS "rockscour: no plugin/binding/*.cpp yet; skipping the _core module")
+  set(_rs_vtk_targets "")
+endif()
+
+if(ROCKSCOUR_CORE_SOURCES)
+  list(APPEND _rs_vtk_targets rockscour_core)
+endif()
+if(_rs_vtk_targets AND COMMAND vtk_module_autoinit)
+  vtk_module_autoinit(TARGETS ${_rs_vtk_targets} MODULES ${VTK_LIBRARIES})
+endif()
+
+# ---------------------------------------------------------------------------
+# tests
+# ---------------------------------------------------------------------------
+enable_testing()
+if(ROCKSCOUR_BUILD_TESTS)
+  add_test(NAME pytest
+    COMMAND "${PYTHON_EXECUTABLE}" -m pytest "${CMAKE_CURRENT_SOURCE_DIR}/tests" -q
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(pytest PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/plugin"
+    SKIP_RETURN_CODE 77)
+endif()
+
+# ---------------------------------------------------------------------------
+# summary
+# ---------------------------------------------------------------------------
+list(LENGTH ROCKSCOUR_CORE_SOURCES _rs_ncore)
+list(LENGTH ROCKSCOUR_BINDING_SOURCES _rs_nbind)
+message(STATUS "rockscour: ---------------- configuration ----------------")
+message(STATUS "rockscour:   build type        ${CMAKE_BUILD_TYPE}")
+message(STATUS "rockscour:   Kokkos            ${ROCKSCOUR_KOKKOS_VERSION} ${ROCKSCOUR_KOKKOS_ORIGIN}")
+message(STATUS "rockscour:   Kokkos backends   ${ROCKSCOUR_KOKKOS_BACKENDS}")
+message(STATUS "rockscour:   single precision  ${ROCKSCOUR_SINGLE_PRECISION}")
+message(STATUS "rockscour:   arch flags        ${ROCKSCOUR_ARCH_FLAGS}")
+message(STATUS "rockscour:   python            ${PYTHON_EXECUTABLE}")
+message(STATUS "rockscour:   core sources      ${_rs_ncore}, binding sources ${_rs_nbind}")
+message(STATUS "rockscour:   module output     ${ROCKSCOUR_MODULE_DIR}")
+message(STATUS "rockscour: -----------------------------------------------")

@@ -1,0 +1,66 @@
+#pragma once
+// Kernels that set or read the macroscopic state; none of them runs inside
+// the time loop unless output or a diagnostic asks for it.
+#include "pkg/lbm/Boundary.hpp"
+#include "pkg/lbm/Equilibrium.hpp"
+#include "pkg/lbm/GuoForcing.hpp"
+#include "pkg/lbm/LatticeViews.hpp"
+
+namespace rockscour::lbm {
+
+// Post-collision populations of a state (rho, u) at rest relative to its
+// equilibrium: f* = feq + Fbar/2, the state a collision would leave, so that
+// the velocity read back, sum c f*/rho - g/2, is exactly u.
+template <class Real>
+struct InitialiseEquilibrium {
+  PopulationView<Real> f;
+  Kokkos::View<const Real*, MemSpace> rho;
+  Kokkos::View<const Real**, Kokkos::LayoutRight, MemSpace> u;
+  Real gravity[3];
+  KOKKOS_INLINE_FUNCTION void operator()(const long long cell) const {
+    const Real r = rho(cell), ux = u(0, cell), uy = u(1, cell), uz = u(2, cell);
+    for (int q = 0; q < d3q27::Q; ++q)
+      f(q, cell) = equilibrium(q, r, ux, uy, uz) +
+                   Real(0.5) * guoSource(q, ux, uy, uz, r * gravity[0], r * gravity[1],
+                                         r * gravity[2]);
+  }
+};
+
+// Density and velocity at the time of the stored post-collision populations.
+template <class Real>
+struct MacroscopicFields {
+  Kokkos::View<const Real**, Kokkos::LayoutRight, MemSpace> f;
+  Kokkos::View<const std::uint8_t*, MemSpace> kinds;  // may be empty
+  ScalarFieldView<Real> rho;
+  VectorFieldView<Real> u;
+  Real gravity[3];
+  KOKKOS_INLINE_FUNCTION void operator()(const long long cell) const {
+    if (kinds.extent(0) && kinds(cell) == SolidCell) {
+      rho(cell) = Real(1);
+      u(0, cell) = u(1, cell) = u(2, cell) = Real(0);
+      return;
+    }
+    Real r = 0, j[3] = {0, 0, 0};
+    for (int q = 0; q < d3q27::Q; ++q) {
+      r += f(q, cell);
+      j[0] += d3q27::cx(q) * f(q, cell);
+      j[1] += d3q27::cy(q) * f(q, cell);
+      j[2] += d3q27::cz(q) * f(q, cell);
+    }
+    rho(cell) = r;
+    for (int a = 0; a < 3; ++a) u(a, cell) = j[a] / r - Real(0.5) * gravity[a];
+  }
+};
+
+// Total mass of the fluid cells (sum of all populations), in double.
+template <class Real>
+struct TotalMass {
+  Kokkos::View<const Real**, Kokkos::LayoutRight, MemSpace> f;
+  Kokkos::View<const std::uint8_t*, MemSpace> kinds;
+  KOKKOS_INLINE_FUNCTION void operator()(const long long cell, double& sum) const {
+    if (kinds.extent(0) && kinds(cell) == SolidCell) return;
+    for (int q = 0; q < d3q27::Q; ++q) sum += double(f(q, cell));
+  }
+};
+
+}  // namespace rockscour::lbm

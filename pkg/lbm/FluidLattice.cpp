@@ -1,0 +1,353 @@
+#include "pkg/lbm/FluidLattice.hpp"
+
+#include <climits>
+#include <cmath>
+#include <sstream>
+#include <type_traits>
+
+#include "pkg/lbm/BgkCollision.hpp"
+#include "pkg/lbm/FieldKernels.hpp"
+
+namespace rockscour::lbm {
+
+namespace {
+
+constexpr long long noCell = LLONG_MAX;
+const char* faceNames[numFaces] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+using HostRange = Kokkos::RangePolicy<ExecSpace, Kokkos::IndexType<long long>>;
+
+template <class View>
+auto toHost(const View& v) {
+  return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+}
+
+}  // namespace
+
+FluidLattice::FluidLattice(const FluidSettings& settings) : settings_(settings) {
+  validate();
+  const long long n = settings_.shape.cells();
+  fSrc_ = PopulationView<Real>("f_src", d3q27::Q, n);
+  fDst_ = PopulationView<Real>("f_dst", d3q27::Q, n);
+  kinds_ = CellKindView("cell_kinds", n);
+  solidHost_.assign(n, 0);
+  firstDiverged_ = CellIndexFlag("first_diverged");
+  Kokkos::deep_copy(firstDiverged_, noCell);
+  classifyCells();
+  variant_ = sceneVariant();
+  if (settings_.les) allocateVelocityFields();
+  initialiseUniform(1.0, {0, 0, 0});
+}
+
+void FluidLattice::validate() const {
+  const auto& s = settings_;
+  require(s.shape.nx >= 1 && s.shape.ny >= 1 && s.shape.nz >= 1,
+          "grid shape must be at least 1 cell along every axis");
+  require(std::isfinite(s.tau) && s.tau > 0.5,
+          "tau = " + std::to_string(s.tau) +
+              " is not allowed: the relaxation time must be finite and > 0.5 "
+              "(lattice viscosity (tau - 1/2)/3 must be positive)");
+  for (double g : s.gravity) require(std::isfinite(g), "gravity must be finite");
+  require(std::isfinite(s.cWale) && s.cWale >= 0, "c_wale must be finite and >= 0");
+  require(std::isfinite(s.maxMach) && s.maxMach > 0 && s.maxMach <= 0.4,
+          "max_mach must lie in (0, 0.4]: beyond it the weakly compressible "
+          "lattice Boltzmann equation no longer models incompressible flow");
+  for (int a = 0; a < 3; ++a) {
+    const bool lo = s.box.face[2 * a].type == FaceType::Periodic;
+    const bool hi = s.box.face[2 * a + 1].type == FaceType::Periodic;
+    require(lo == hi, std::string("face ") + faceNames[lo ? 2 * a : 2 * a + 1] +
+                          " is periodic but " + faceNames[lo ? 2 * a + 1 : 2 * a] +
+                          " is not: periodic faces come in pairs");
+  }
+  for (int face = 0; face < numFaces; ++face) {
+    const auto& r = s.box.face[face];
+    double u2 = 0;
+    for (double v : r.velocity) {
+      require(std::isfinite(v), std::string("velocity of face ") + faceNames[face] + " must be finite");
+      u2 += v * v;
+    }
+    const double mach = std::sqrt(3.0 * u2);
+    require(mach <= s.maxMach, std::string("face ") + faceNames[face] + " velocity has lattice Mach " +
+                                   std::to_string(mach) + " > max_mach = " +
+                                   std::to_string(s.maxMach) +
+                                   " (compressibility error grows as Ma^2; lower dt or the velocity)");
+    require(std::isfinite(r.density) && r.density > 0,
+            std::string("outlet density of face ") + faceNames[face] + " must be finite and > 0");
+  }
+}
+
+void FluidLattice::allocateVelocityFields() {
+  if (velocityOld_.extent(0)) return;
+  const long long n = settings_.shape.cells();
+  velocityOld_ = VectorFieldView<Real>("velocity_old", 3, n);
+  velocityNew_ = VectorFieldView<Real>("velocity_new", 3, n);
+  eddyViscosity_ = ScalarFieldView<Real>("eddy_viscosity", n);
+}
+
+void FluidLattice::classifyCells() {
+  const LatticeShape& sh = settings_.shape;
+  std::vector<std::uint8_t> kinds(sh.cells(), FluidInterior);
+  for (int z = 0; z < sh.nz; ++z)
+    for (int y = 0; y < sh.ny; ++y)
+      for (int x = 0; x < sh.nx; ++x) {
+        const long long cell = sh.index(x, y, z);
+        if (solidHost_[cell]) {
+          kinds[cell] = SolidCell;
+          continue;
+        }
+        const int here[3] = {x, y, z};
+        for (int q = 0; q < d3q27::Q && kinds[cell] == FluidInterior; ++q) {
+          int s[3];
+          bool outside = false;
+          for (int a = 0; a < 3; ++a) {
+            s[a] = here[a] - d3q27::c(q, a);
+            const int n = sh.extent(a);
+            if (s[a] >= 0 && s[a] < n) continue;
+            if (settings_.box.periodic(a)) s[a] = (s[a] + n) % n;
+            else outside = true;
+          }
+          if (outside || solidHost_[sh.index(s[0], s[1], s[2])]) kinds[cell] = FluidBoundary;
+        }
+      }
+  auto host = Kokkos::create_mirror_view(kinds_);
+  for (long long i = 0; i < sh.cells(); ++i) host(i) = kinds[i];
+  Kokkos::deep_copy(kinds_, host);
+}
+
+KernelVariant FluidLattice::sceneVariant() const {
+  KernelVariant v;
+  for (double g : settings_.gravity) v.forcing |= g != 0.0;
+  v.les = settings_.les;
+  for (int f = 0; f < numFaces; ++f) v.walls |= settings_.box.face[f].type != FaceType::Periodic;
+  for (auto s : solidHost_) v.walls |= s != 0;
+  return v;
+}
+
+void FluidLattice::forceVariant(KernelVariant v) {
+  const KernelVariant need = sceneVariant();
+  require((v.forcing || !need.forcing) && (v.les || !need.les) && (v.walls || !need.walls),
+          "a forced kernel variant must include every feature the scene uses");
+  variant_ = v;
+  variantForced_ = true;
+  if (v.les) {
+    allocateVelocityFields();
+    setPopulations(populations(), steps_);  // fills the velocity fields
+  }
+}
+
+void FluidLattice::setSolidCells(const std::vector<std::uint8_t>& solid) {
+  require((long long)solid.size() == shape().cells(),
+          "solid mask has " + std::to_string(solid.size()) + " entries, the grid has " +
+              std::to_string(shape().cells()) + " cells");
+  solidHost_ = solid;
+  classifyCells();
+  if (!variantForced_) variant_ = sceneVariant();
+  else variant_.walls = variant_.walls || sceneVariant().walls;
+}
+
+void FluidLattice::setGravity(std::array<double, 3> g) {
+  for (double v : g) require(std::isfinite(v), "gravity must be finite");
+  settings_.gravity = g;
+  const KernelVariant need = sceneVariant();
+  if (!variantForced_) variant_ = need;
+  else variant_.forcing = variant_.forcing || need.forcing;
+}
+
+void FluidLattice::setFace(int face, const FaceRule<Real>& rule) {
+  require(face >= 0 && face < numFaces, "face index must be 0..5");
+  FluidSettings trial = settings_;
+  trial.box.face[face] = rule;
+  std::swap(trial, settings_);
+  try {
+    validate();
+  } catch (...) {
+    std::swap(trial, settings_);
+    throw;
+  }
+  classifyCells();
+  if (!variantForced_) variant_ = sceneVariant();
+  else variant_.walls = variant_.walls || sceneVariant().walls;
+}
+
+void FluidLattice::initialiseUniform(double rho, std::array<double, 3> velocity) {
+  const long long n = shape().cells();
+  std::vector<Real> r(n, Real(rho)), u(3 * n);
+  for (int a = 0; a < 3; ++a)
+    for (long long i = 0; i < n; ++i) u[a * n + i] = Real(velocity[a]);
+  initialise(r, u);
+}
+
+void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Real>& velocity) {
+  const long long n = shape().cells();
+  require((long long)rho.size() == n, "initial density must have one value per cell");
+  require((long long)velocity.size() == 3 * n, "initial velocity must have 3 values per cell");
+  Kokkos::View<Real*, MemSpace> rhoView("rho0", n);
+  VectorFieldView<Real> uView("u0", 3, n);
+  auto rhoHost = Kokkos::create_mirror_view(rhoView);
+  auto uHost = Kokkos::create_mirror_view(uView);
+  for (long long i = 0; i < n; ++i) {
+    require(std::isfinite(rho[i]) && rho[i] > 0, "initial density must be finite and > 0 (cell " +
+                                                     std::to_string(i) + ")");
+    rhoHost(i) = rho[i];
+    double u2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const Real v = solidHost_[i] ? Real(0) : velocity[a * n + i];
+      require(std::isfinite(v), "initial velocity must be finite (cell " + std::to_string(i) + ")");
+      uHost(a, i) = v;
+      u2 += double(v) * v;
+    }
+    require(std::sqrt(3 * u2) <= settings_.maxMach,
+            "initial velocity in cell " + std::to_string(i) + " has lattice Mach " +
+                std::to_string(std::sqrt(3 * u2)) + " > max_mach = " +
+                std::to_string(settings_.maxMach));
+  }
+  Kokkos::deep_copy(rhoView, rhoHost);
+  Kokkos::deep_copy(uView, uHost);
+  InitialiseEquilibrium<Real> init{fSrc_, rhoView, uView, {}};
+  for (int a = 0; a < 3; ++a) init.gravity[a] = Real(settings_.gravity[a]);
+  Kokkos::parallel_for("lbm_initialise", HostRange(0, n), init);
+  Kokkos::deep_copy(fDst_, fSrc_);
+  if (velocityOld_.extent(0)) {
+    Kokkos::deep_copy(velocityOld_, uView);
+    Kokkos::deep_copy(velocityNew_, uView);
+    Kokkos::deep_copy(eddyViscosity_, Real(0));
+  }
+  Kokkos::deep_copy(firstDiverged_, noCell);
+  steps_ = 0;
+}
+
+template <class Collision, bool... Chosen>
+void FluidLattice::launchSelected() {
+  constexpr std::size_t k = sizeof...(Chosen);
+  if constexpr (k == 3) {
+    launch<Collision, Chosen...>();
+  } else {
+    const bool flag = k == 0 ? variant_.forcing : (k == 1 ? variant_.les : variant_.walls);
+    if (flag) launchSelected<Collision, Chosen..., true>();
+    else launchSelected<Collision, Chosen..., false>();
+  }
+}
+
+template <class Collision, bool Forcing, bool LES, bool Walls>
+void FluidLattice::launch() {
+  StreamCollideKernel<Real, Collision, Forcing, LES, Walls> k;
+  k.pull.src = fSrc_;
+  k.pull.shape = settings_.shape;
+  k.pull.box = settings_.box;
+  k.pull.kinds = kinds_;
+  for (int a = 0; a < 3; ++a) k.pull.gravity[a] = Real(settings_.gravity[a]);
+  k.dst = fDst_;
+  k.omegaShear = Real(1.0 / settings_.tau);
+  k.nuMolecular = Real((settings_.tau - 0.5) / 3.0);
+  if constexpr (std::is_same_v<Collision, MrtSuga<Real>>) k.rates = settings_.mrtRates;
+  k.limits = settings_.limits;
+  k.firstDiverged = firstDiverged_;
+  if (LES) {
+    k.les.velocityOld = velocityOld_;
+    k.les.velocityNew = velocityNew_;
+    k.les.eddyViscosity = eddyViscosity_;
+    k.les.cWale = Real(settings_.les ? settings_.cWale : 0.0);
+  }
+  Kokkos::parallel_for("lbm_stream_collide", HostRange(0, settings_.shape.workItems()), k);
+  std::swap(fSrc_, fDst_);
+  if (LES) std::swap(velocityOld_, velocityNew_);
+}
+
+void FluidLattice::step(long long n) {
+  for (long long i = 0; i < n; ++i) {
+    if (settings_.collision == CollisionModel::MRT) launchSelected<MrtSuga<Real>>();
+    else launchSelected<BgkCollision<Real>>();
+    ++steps_;
+    checkDivergence();
+  }
+}
+
+void FluidLattice::checkDivergence() {
+  long long bad = noCell;
+  Kokkos::deep_copy(bad, firstDiverged_);
+  if (bad == noCell) return;
+  const LatticeShape& sh = settings_.shape;
+  const std::array<int, 3> ijk{int(bad % sh.nx), int((bad / sh.nx) % sh.ny),
+                               int(bad / ((long long)sh.nx * sh.ny))};
+  // The kernel flags the cell while pulling populations of the step that
+  // just ran; the stored state is that step's result.
+  auto fHost = toHost(fSrc_);
+  double rho = 0, j[3] = {0, 0, 0};
+  for (int q = 0; q < d3q27::Q; ++q) {
+    rho += fHost(q, bad);
+    for (int a = 0; a < 3; ++a) j[a] += d3q27::c(q, a) * fHost(q, bad);
+  }
+  const double speed = std::sqrt(j[0] * j[0] + j[1] * j[1] + j[2] * j[2]) / rho;
+  std::ostringstream msg;
+  msg << "fluid diverged at step " << steps_ << " in cell (" << ijk[0] << ", " << ijk[1] << ", "
+      << ijk[2] << "): density " << rho << ", speed " << speed
+      << " (lattice units; limits: 0 < density < " << settings_.limits.rhoMax
+      << ", speed < " << std::sqrt(double(settings_.limits.speed2Max))
+      << "). Lower the velocity or time step, raise tau (viscosity), or enable LES.";
+  throw DivergenceError(msg.str(), steps_, ijk);
+}
+
+void FluidLattice::macroscopic(std::vector<Real>& rho, std::vector<Real>& velocity) const {
+  const long long n = shape().cells();
+  ScalarFieldView<Real> r("rho", n);
+  VectorFieldView<Real> u("u", 3, n);
+  MacroscopicFields<Real> k{fSrc_, kinds_, r, u, {}};
+  for (int a = 0; a < 3; ++a) k.gravity[a] = Real(settings_.gravity[a]);
+  Kokkos::parallel_for("lbm_macroscopic", HostRange(0, n), k);
+  auto rh = toHost(r);
+  auto uh = toHost(u);
+  rho.assign(rh.data(), rh.data() + n);
+  velocity.resize(3 * n);
+  for (int a = 0; a < 3; ++a)
+    for (long long i = 0; i < n; ++i) velocity[a * n + i] = uh(a, i);
+}
+
+std::vector<Real> FluidLattice::eddyViscosity() const {
+  if (!settings_.les || !eddyViscosity_.extent(0)) return {};
+  auto h = toHost(eddyViscosity_);
+  return std::vector<Real>(h.data(), h.data() + h.extent(0));
+}
+
+std::vector<Real> FluidLattice::populations() const {
+  auto h = toHost(fSrc_);
+  return std::vector<Real>(h.data(), h.data() + h.size());
+}
+
+void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount) {
+  require(f.size() == fSrc_.size(), "populations must have 27 values per cell");
+  for (Real v : f) require(std::isfinite(double(v)), "populations must be finite");
+  auto host = Kokkos::create_mirror_view(fSrc_);
+  std::copy(f.begin(), f.end(), host.data());
+  Kokkos::deep_copy(fSrc_, host);
+  Kokkos::deep_copy(fDst_, fSrc_);
+  if (velocityOld_.extent(0)) {
+    std::vector<Real> rho, u;
+    macroscopic(rho, u);
+    auto uh = Kokkos::create_mirror_view(velocityOld_);
+    const long long n = shape().cells();
+    for (int a = 0; a < 3; ++a)
+      for (long long i = 0; i < n; ++i) uh(a, i) = u[a * n + i];
+    Kokkos::deep_copy(velocityOld_, uh);
+    Kokkos::deep_copy(velocityNew_, uh);
+  }
+  Kokkos::deep_copy(firstDiverged_, noCell);
+  steps_ = stepCount;
+}
+
+std::vector<std::uint8_t> FluidLattice::cellKinds() const {
+  auto h = toHost(kinds_);
+  return std::vector<std::uint8_t>(h.data(), h.data() + h.extent(0));
+}
+
+double FluidLattice::totalMass() const {
+  double mass = 0;
+  Kokkos::parallel_reduce("lbm_total_mass", HostRange(0, shape().cells()),
+                          TotalMass<Real>{fSrc_, kinds_}, mass);
+  return mass;
+}
+
+}  // namespace rockscour::lbm

@@ -1,0 +1,103 @@
+#pragma once
+// Orchestration of the D3Q27 fluid in lattice units: owns the fields, picks
+// the kernel specialised for the scene (collision model, forcing, LES,
+// walls), advances time and catches divergence at the step it happens.
+// Physical units are handled by LatticeUnits; output by FluidOutput.
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pkg/lbm/Boundary.hpp"
+#include "pkg/lbm/LatticeViews.hpp"
+#include "pkg/lbm/MrtSuga.hpp"
+#include "pkg/lbm/StreamCollideKernel.hpp"
+
+namespace rockscour::lbm {
+
+enum class CollisionModel { BGK, MRT };
+
+struct FluidSettings {
+  LatticeShape shape;
+  CollisionModel collision = CollisionModel::MRT;
+  double tau = 0.6;                     // relaxation time of the molecular viscosity [-]
+  bool les = false;                     // WALE subgrid model on/off
+  double cWale = 0.5;                   // WALE constant Cw [-]
+  std::array<double, 3> gravity{0, 0, 0};  // body acceleration [lattice]
+  BoxBoundaries<Real> box;              // face rules, default all periodic
+  MrtSuga<Real>::Rates mrtRates;        // Suga et al. 2015 defaults
+  DivergenceLimits<Real> limits;
+  double maxMach = 0.1;  // largest wall/inflow/initial Mach number |u| sqrt(3) accepted [-]
+};
+
+// Thrown by step() when a cell's density or velocity runs away.
+class DivergenceError : public std::runtime_error {
+ public:
+  DivergenceError(const std::string& what, long long step, std::array<int, 3> cell)
+      : std::runtime_error(what), step(step), cell(cell) {}
+  long long step;
+  std::array<int, 3> cell;
+};
+
+// Which compiled kernel runs; chosen from the scene, overridable for benchmarks.
+struct KernelVariant {
+  bool forcing = false, les = false, walls = false;
+};
+
+class FluidLattice {
+ public:
+  explicit FluidLattice(const FluidSettings& settings);
+
+  const FluidSettings& settings() const { return settings_; }
+  const LatticeShape& shape() const { return settings_.shape; }
+  long long stepCount() const { return steps_; }
+
+  // Cells flagged non-zero become fixed solid obstacles (x fastest order).
+  void setSolidCells(const std::vector<std::uint8_t>& solid);
+  // Equilibrium state from density (cells) and velocity (3 x cells, component-major).
+  void initialise(const std::vector<Real>& rho, const std::vector<Real>& velocity);
+  void initialiseUniform(double rho, std::array<double, 3> velocity);
+
+  void setGravity(std::array<double, 3> g);
+  void setFace(int face, const FaceRule<Real>& rule);
+
+  // Advance n steps; throws DivergenceError naming the step and cell.
+  void step(long long n = 1);
+
+  // Density (cells) and velocity (3 x cells) at the current time, on the host.
+  void macroscopic(std::vector<Real>& rho, std::vector<Real>& velocity) const;
+  std::vector<Real> eddyViscosity() const;  // empty unless LES is on
+  std::vector<Real> populations() const;    // (27 x cells), post-collision
+  // Restores populations saved by populations() (checkpoints, tests).
+  void setPopulations(const std::vector<Real>& f, long long stepCount);
+  std::vector<std::uint8_t> cellKinds() const;
+  double totalMass() const;
+
+  KernelVariant variant() const { return variant_; }
+  // Benchmarks only: run a more general kernel than the scene needs.
+  void forceVariant(KernelVariant v);
+
+ private:
+  void validate() const;
+  void classifyCells();
+  KernelVariant sceneVariant() const;
+  template <class Collision, bool... Chosen>
+  void launchSelected();
+  template <class Collision, bool Forcing, bool LES, bool Walls>
+  void launch();
+  void allocateVelocityFields();
+  void checkDivergence();
+
+  FluidSettings settings_;
+  PopulationView<Real> fSrc_, fDst_;
+  CellKindView kinds_;
+  std::vector<std::uint8_t> solidHost_;
+  VectorFieldView<Real> velocityOld_, velocityNew_;
+  ScalarFieldView<Real> eddyViscosity_;
+  CellIndexFlag firstDiverged_;
+  KernelVariant variant_;
+  bool variantForced_ = false;
+  long long steps_ = 0;
+};
+
+}  // namespace rockscour::lbm

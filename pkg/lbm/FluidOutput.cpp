@@ -1,0 +1,37 @@
+#include "pkg/lbm/FluidOutput.hpp"
+
+namespace rockscour::lbm {
+
+std::vector<GridField> physicalFields(const FluidLattice& fluid, const LatticeUnits& units) {
+  std::vector<Real> rho, u;
+  fluid.macroscopic(rho, u);
+  const std::size_t n = rho.size();
+  GridField velocity{"velocity", 3, std::vector<double>(3 * n)};
+  GridField pressure{"pressure", 1, std::vector<double>(n)};
+  GridField density{"density", 1, std::vector<double>(n)};
+  for (std::size_t i = 0; i < 3 * n; ++i) velocity.data[i] = u[i] * units.velocity();
+  for (std::size_t i = 0; i < n; ++i) {
+    // p - p0 = cs^2 (rho - rho0) in lattice units.
+    pressure.data[i] = (rho[i] - 1.0) / 3.0 * units.pressure();
+    density.data[i] = rho[i] * units.rho;
+  }
+  std::vector<GridField> fields{velocity, pressure, density};
+  const std::vector<Real> nuT = fluid.eddyViscosity();
+  if (!nuT.empty()) {
+    GridField eddy{"eddy_viscosity", 1, std::vector<double>(n)};
+    for (std::size_t i = 0; i < n; ++i) eddy.data[i] = nuT[i] * units.viscosity();
+    fields.push_back(eddy);
+  }
+  return fields;
+}
+
+void writeFluidVtk(VtkImageSeries& series, const FluidLattice& fluid, const LatticeUnits& units,
+                   std::array<double, 3> origin) {
+  const LatticeShape& s = fluid.shape();
+  const double h = units.dx;
+  series.write(fluid.stepCount(), fluid.stepCount() * units.dt, {s.nx, s.ny, s.nz},
+               {origin[0] + 0.5 * h, origin[1] + 0.5 * h, origin[2] + 0.5 * h}, h,
+               physicalFields(fluid, units));
+}
+
+}  // namespace rockscour::lbm

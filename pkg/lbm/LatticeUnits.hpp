@@ -1,0 +1,41 @@
+#pragma once
+// Conversion between physical (SI) and lattice units for the fluid.
+// The user gives the cell size dx, kinematic viscosity nu and density rho,
+// and either the time step dt or a lattice velocity with the physical
+// velocity it stands for; the relaxation time follows:
+//   nu_lattice = nu dt / dx^2,  tau = 3 nu_lattice + 1/2.
+// Limits enforced (std::invalid_argument naming the parameter):
+//   * every input finite and positive;
+//   * tau > 0.5 (positive viscosity; tau -> 0.5 is the inviscid, unstable limit);
+//   * lattice Mach number Ma = u_ref dt/dx * sqrt(3) <= max_mach (default 0.1):
+//     the lattice Boltzmann equation is weakly compressible, its error grows as
+//     Ma^2 (about 1% at 0.1). max_mach may be raised explicitly up to 0.4.
+#include <optional>
+
+namespace rockscour::lbm {
+
+struct PhysicalFluid {
+  double dx = 0;                       // cell size [m]
+  double nu = 1e-6;                    // kinematic viscosity [m^2/s]
+  double rho = 1000;                   // density [kg/m^3]
+  std::optional<double> dt;            // time step [s], or
+  std::optional<double> uLattice;      // lattice velocity standing for ...
+  std::optional<double> uReference;    // ... this physical velocity [m/s]
+  double maxMach = 0.1;                // accepted lattice Mach number of uReference [-]
+};
+
+struct LatticeUnits {
+  double dx = 1, dt = 1, rho = 1;  // cell size [m], step [s], reference density [kg/m^3]
+  double tau = 1;                  // relaxation time of the molecular viscosity [-]
+  double nuLattice = 0;            // lattice viscosity [-]
+  double mach = 0;                 // Mach number of uReference, 0 if not given
+  double velocity() const { return dx / dt; }                  // [m/s] per lattice velocity
+  double acceleration() const { return dx / (dt * dt); }       // [m/s^2] per lattice unit
+  double pressure() const { return rho * velocity() * velocity(); }  // [Pa] per lattice unit
+  double viscosity() const { return dx * dx / dt; }            // [m^2/s] per lattice unit
+  double force() const { return pressure() * dx * dx; }        // [N] per lattice unit
+};
+
+LatticeUnits makeLatticeUnits(const PhysicalFluid& fluid);
+
+}  // namespace rockscour::lbm

@@ -1,0 +1,153 @@
+#pragma once
+// Pull streaming: the populations arriving at a cell are read from its
+// upstream neighbours' post-collision values; where the upstream site is a
+// solid cell or lies beyond a non-periodic face, the boundary rule of that
+// face supplies the population instead (BoundaryRules below). Scenes with no
+// walls and no solid cells compile the periodic-only path (Walls = false).
+#include "pkg/lbm/Boundary.hpp"
+#include "pkg/lbm/D3Q27.hpp"
+#include "pkg/lbm/LatticeViews.hpp"
+
+namespace rockscour::lbm {
+
+template <class Real>
+struct WrappedNeighbours {
+  // Upstream coordinate for velocity component c in {-1,0,1}: index c+1.
+  int sx[3], sy[3], sz[3];
+  KOKKOS_INLINE_FUNCTION WrappedNeighbours(const LatticeShape& s, int x, int y, int z) {
+    sx[0] = x + 1 == s.nx ? 0 : x + 1;
+    sx[1] = x;
+    sx[2] = x == 0 ? s.nx - 1 : x - 1;
+    sy[0] = y + 1 == s.ny ? 0 : y + 1;
+    sy[1] = y;
+    sy[2] = y == 0 ? s.ny - 1 : y - 1;
+    sz[0] = z + 1 == s.nz ? 0 : z + 1;
+    sz[1] = z;
+    sz[2] = z == 0 ? s.nz - 1 : z - 1;
+  }
+};
+
+template <class Real, bool Walls>
+struct PullStreaming {
+  Kokkos::View<const Real**, Kokkos::LayoutRight, MemSpace> src;  // post-collision, time t
+  LatticeShape shape;
+  BoxBoundaries<Real> box;
+  Kokkos::View<const std::uint8_t*, MemSpace> kinds;  // read only when Walls
+  Real gravity[3] = {0, 0, 0};  // body acceleration g (F = rho g), for the outlet's velocity
+
+  KOKKOS_INLINE_FUNCTION void gatherPeriodic(int x, int y, int z, Real f[d3q27::Q]) const {
+    const WrappedNeighbours<Real> n(shape, x, y, z);
+    for (int q = 0; q < d3q27::Q; ++q)
+      f[q] = src(q, shape.index(n.sx[q % 3], n.sy[(q / 3) % 3], n.sz[q / 9]));
+  }
+
+  KOKKOS_INLINE_FUNCTION void gather(int x, int y, int z, long long cell,
+                                     Real f[d3q27::Q]) const {
+    if (!Walls || kinds(cell) == FluidInterior) {
+      gatherPeriodic(x, y, z, f);
+      return;
+    }
+    gatherNearBoundary(x, y, z, cell, f);
+  }
+
+  // Rank of a face rule when a diagonal population crosses two faces: walls win.
+  KOKKOS_INLINE_FUNCTION static int precedence(FaceType t) {
+    switch (t) {
+      case FaceType::NoSlip:
+      case FaceType::MovingWall: return 3;
+      case FaceType::VelocityInlet: return 2;
+      case FaceType::PressureOutlet: return 1;
+      default: return 0;
+    }
+  }
+
+  KOKKOS_FUNCTION void gatherNearBoundary(int x, int y, int z, long long cell,
+                                                   Real f[d3q27::Q]) const {
+    const int here[3] = {x, y, z};
+    bool haveOwnMoments = false;
+    Real rho = 1, u[3] = {0, 0, 0};
+    for (int q = 0; q < d3q27::Q; ++q) {
+      const int qbar = d3q27::opposite(q);
+      int s[3];
+      int crossed = 0, rule = -1;
+      for (int a = 0; a < 3; ++a) {
+        s[a] = here[a] - d3q27::c(q, a);
+        const int n = shape.extent(a);
+        if (s[a] >= 0 && s[a] < n) continue;
+        if (box.periodic(a)) {
+          s[a] = s[a] < 0 ? s[a] + n : s[a] - n;
+          continue;
+        }
+        crossed |= 1 << a;
+        const int face = 2 * a + (s[a] >= n ? 1 : 0);
+        if (rule < 0 || precedence(box.face[face].type) > precedence(box.face[rule].type))
+          rule = face;
+      }
+      if (!crossed) {
+        const long long sc = shape.index(s[0], s[1], s[2]);
+        f[q] = kinds(sc) == SolidCell ? src(qbar, cell) : src(q, sc);
+        continue;
+      }
+      const FaceRule<Real>& r = box.face[rule];
+      const Real w = d3q27::weight<Real>(q);
+      switch (r.type) {
+        case FaceType::MovingWall:
+        case FaceType::VelocityInlet: {
+          // Ladd's moving bounce-back with the reference density rho0 = 1.
+          const Real cu = d3q27::cx(q) * r.velocity[0] + d3q27::cy(q) * r.velocity[1] +
+                          d3q27::cz(q) * r.velocity[2];
+          f[q] = src(qbar, cell) + Real(6) * w * cu;
+          break;
+        }
+        case FaceType::PressureOutlet: {
+          // Anti-bounce-back fixing the density at the half-way wall; the wall
+          // velocity is taken as the cell's own velocity at time t.
+          if (!haveOwnMoments) {
+            ownMoments(cell, rho, u);
+            haveOwnMoments = true;
+          }
+          const Real cu = d3q27::cx(q) * u[0] + d3q27::cy(q) * u[1] + d3q27::cz(q) * u[2];
+          const Real u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+          f[q] = -src(qbar, cell) +
+                 Real(2) * w * r.density * (Real(1) + Real(4.5) * cu * cu - Real(1.5) * u2);
+          break;
+        }
+        case FaceType::FreeSlip: {
+          // Specular reflection: the population left the tangential upstream
+          // site with its normal components reversed.
+          int e[3];
+          for (int a = 0; a < 3; ++a) {
+            e[a] = d3q27::c(q, a);
+            if (crossed & (1 << a)) {
+              e[a] = -e[a];
+              s[a] = here[a];
+            }
+          }
+          const long long sc = shape.index(s[0], s[1], s[2]);
+          f[q] = kinds(sc) == SolidCell ? src(qbar, cell) : src(d3q27::index(e[0], e[1], e[2]), sc);
+          break;
+        }
+        default:  // NoSlip
+          f[q] = src(qbar, cell);
+      }
+    }
+  }
+
+  // Density and velocity at time t from the cell's own post-collision
+  // populations: collision keeps rho and adds F = rho g to the momentum, so
+  // u = sum c f* / rho - g/2 is exact.
+  KOKKOS_INLINE_FUNCTION void ownMoments(long long cell, Real& rho, Real u[3]) const {
+    rho = 0;
+    Real j[3] = {0, 0, 0};
+    for (int q = 0; q < d3q27::Q; ++q) {
+      const Real fq = src(q, cell);
+      rho += fq;
+      j[0] += d3q27::cx(q) * fq;
+      j[1] += d3q27::cy(q) * fq;
+      j[2] += d3q27::cz(q) * fq;
+    }
+    for (int a = 0; a < 3; ++a) u[a] = j[a] / rho - Real(0.5) * gravity[a];
+  }
+};
+
+}  // namespace rockscour::lbm

@@ -1,0 +1,200 @@
+// Bindings of pkg/lbm: the lattice (lattice units), unit conversion and output.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "pkg/lbm/FluidLattice.hpp"
+#include "pkg/lbm/FluidOutput.hpp"
+#include "pkg/lbm/LatticeUnits.hpp"
+#include "plugin/binding/bindings.hpp"
+
+namespace py = pybind11;
+using namespace rockscour;
+using namespace rockscour::lbm;
+
+namespace {
+
+// Keeps the Kokkos live-object count for the exit hook.
+struct LatticeHandle : FluidLattice {
+  explicit LatticeHandle(const FluidSettings& s) : FluidLattice(s) { ++binding::liveKokkosObjects(); }
+  ~LatticeHandle() { --binding::liveKokkosObjects(); }
+};
+
+py::array_t<Real> gridArray(const std::vector<Real>& data, const LatticeShape& s, int components) {
+  std::vector<py::ssize_t> shape{s.nz, s.ny, s.nx};
+  if (components > 1) shape.insert(shape.begin(), components);
+  py::array_t<Real> out(shape);
+  std::copy(data.begin(), data.end(), out.mutable_data());
+  return out;
+}
+
+std::vector<Real> flatten(py::array_t<Real, py::array::c_style | py::array::forcecast> a,
+                          long long expected, const char* what) {
+  if (a.size() != expected)
+    throw std::invalid_argument(std::string(what) + " has " + std::to_string(a.size()) +
+                                " values, expected " + std::to_string(expected));
+  return std::vector<Real>(a.data(), a.data() + a.size());
+}
+
+}  // namespace
+
+namespace rockscour::binding {
+
+void bindLbm(py::module_& m) {
+  py::register_exception<DivergenceError>(m, "DivergenceError", PyExc_RuntimeError);
+
+  py::enum_<FaceType>(m, "FaceType")
+      .value("periodic", FaceType::Periodic)
+      .value("no_slip", FaceType::NoSlip)
+      .value("moving_wall", FaceType::MovingWall)
+      .value("velocity_inlet", FaceType::VelocityInlet)
+      .value("pressure_outlet", FaceType::PressureOutlet)
+      .value("free_slip", FaceType::FreeSlip);
+  py::enum_<CollisionModel>(m, "CollisionModel")
+      .value("bgk", CollisionModel::BGK)
+      .value("mrt", CollisionModel::MRT);
+
+  py::class_<FaceRule<Real>>(m, "FaceRule", "Rule of one box face, lattice units.")
+      .def(py::init([](FaceType t, std::array<Real, 3> v, Real rho) {
+             FaceRule<Real> r;
+             r.type = t;
+             for (int a = 0; a < 3; ++a) r.velocity[a] = v[a];
+             r.density = rho;
+             return r;
+           }),
+           py::arg("type") = FaceType::Periodic, py::arg("velocity") = std::array<Real, 3>{0, 0, 0},
+           py::arg("density") = Real(1))
+      .def_readwrite("type", &FaceRule<Real>::type)
+      .def_property("velocity",
+                    [](const FaceRule<Real>& r) { return std::array<Real, 3>{r.velocity[0], r.velocity[1], r.velocity[2]}; },
+                    [](FaceRule<Real>& r, std::array<Real, 3> v) { for (int a = 0; a < 3; ++a) r.velocity[a] = v[a]; })
+      .def_readwrite("density", &FaceRule<Real>::density);
+
+  py::class_<MrtSuga<Real>::Rates>(m, "MrtRates", "Fixed MRT rates of Suga et al. 2015.")
+      .def(py::init<>())
+      .def_readwrite("energy", &MrtSuga<Real>::Rates::energy)
+      .def_readwrite("fourth_trace", &MrtSuga<Real>::Rates::fourthTrace)
+      .def_readwrite("sixth", &MrtSuga<Real>::Rates::sixth)
+      .def_readwrite("fourth_deviator", &MrtSuga<Real>::Rates::fourthDeviator)
+      .def_readwrite("fourth_shear", &MrtSuga<Real>::Rates::fourthShear)
+      .def_readwrite("fifth", &MrtSuga<Real>::Rates::fifth)
+      .def_readwrite("third_anti", &MrtSuga<Real>::Rates::thirdAnti)
+      .def_readwrite("third_xyz", &MrtSuga<Real>::Rates::thirdXYZ);
+
+  py::class_<FluidSettings>(m, "FluidSettings", "Lattice-unit settings of a FluidLattice.")
+      .def(py::init<>())
+      .def_property("shape",
+                    [](const FluidSettings& s) { return std::array<int, 3>{s.shape.nx, s.shape.ny, s.shape.nz}; },
+                    [](FluidSettings& s, std::array<int, 3> n) { s.shape.nx = n[0]; s.shape.ny = n[1]; s.shape.nz = n[2]; })
+      .def_readwrite("collision", &FluidSettings::collision)
+      .def_readwrite("tau", &FluidSettings::tau)
+      .def_readwrite("les", &FluidSettings::les)
+      .def_readwrite("c_wale", &FluidSettings::cWale)
+      .def_readwrite("gravity", &FluidSettings::gravity)
+      .def_readwrite("max_mach", &FluidSettings::maxMach)
+      .def_readwrite("mrt_rates", &FluidSettings::mrtRates)
+      .def("set_face", [](FluidSettings& s, int face, const FaceRule<Real>& r) {
+             if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
+             s.box.face[face] = r; })
+      .def("face", [](const FluidSettings& s, int face) { return s.box.face[face]; })
+      .def_property("divergence_density_max",
+                    [](const FluidSettings& s) { return s.limits.rhoMax; },
+                    [](FluidSettings& s, Real v) { s.limits.rhoMax = v; })
+      .def_property("divergence_speed_max",
+                    [](const FluidSettings& s) { return std::sqrt(s.limits.speed2Max); },
+                    [](FluidSettings& s, Real v) { s.limits.speed2Max = v * v; });
+
+  py::class_<KernelVariant>(m, "KernelVariant")
+      .def(py::init([](bool f, bool l, bool w) { return KernelVariant{f, l, w}; }),
+           py::arg("forcing") = false, py::arg("les") = false, py::arg("walls") = false)
+      .def_readwrite("forcing", &KernelVariant::forcing)
+      .def_readwrite("les", &KernelVariant::les)
+      .def_readwrite("walls", &KernelVariant::walls)
+      .def("__repr__", [](const KernelVariant& v) {
+        return "KernelVariant(forcing=" + std::to_string(v.forcing) + ", les=" + std::to_string(v.les) +
+               ", walls=" + std::to_string(v.walls) + ")"; });
+
+  py::class_<FluidLattice>(m, "FluidLatticeBase");
+  py::class_<LatticeHandle, FluidLattice>(m, "FluidLattice",
+                                          "D3Q27 lattice Boltzmann fluid in lattice units.")
+      .def(py::init<const FluidSettings&>())
+      .def_property_readonly("shape", [](const FluidLattice& f) {
+        return std::array<int, 3>{f.shape().nx, f.shape().ny, f.shape().nz}; })
+      .def_property_readonly("steps", &FluidLattice::stepCount)
+      .def_property_readonly("settings", &FluidLattice::settings)
+      .def("step", &FluidLattice::step, py::arg("n") = 1, py::call_guard<py::gil_scoped_release>())
+      .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
+             if (a.size() != f.shape().cells()) throw std::invalid_argument("solid mask must have one value per cell");
+             f.setSolidCells(std::vector<std::uint8_t>(a.data(), a.data() + a.size())); },
+           "Fixed solid cells from an array of shape (nz, ny, nx), non-zero = solid.")
+      .def("initialise", [](FluidLattice& f, py::array_t<Real, py::array::c_style | py::array::forcecast> rho,
+                            py::array_t<Real, py::array::c_style | py::array::forcecast> u) {
+             const long long n = f.shape().cells();
+             f.initialise(flatten(rho, n, "rho"), flatten(u, 3 * n, "velocity")); },
+           py::arg("rho"), py::arg("velocity"),
+           "Equilibrium state: rho (nz, ny, nx), velocity (3, nz, ny, nx), lattice units.")
+      .def("initialise_uniform", &FluidLattice::initialiseUniform, py::arg("rho") = 1.0,
+           py::arg("velocity") = std::array<double, 3>{0, 0, 0})
+      .def("set_gravity", &FluidLattice::setGravity)
+      .def("set_face", &FluidLattice::setFace)
+      .def("density", [](const FluidLattice& f) {
+             std::vector<Real> r, u; f.macroscopic(r, u); return gridArray(r, f.shape(), 1); })
+      .def("velocity", [](const FluidLattice& f) {
+             std::vector<Real> r, u; f.macroscopic(r, u); return gridArray(u, f.shape(), 3); })
+      .def("eddy_viscosity", [](const FluidLattice& f) {
+             auto v = f.eddyViscosity();
+             if (v.empty()) throw std::runtime_error("eddy viscosity exists only with les=True");
+             return gridArray(v, f.shape(), 1); })
+      .def("populations", [](const FluidLattice& f) {
+             auto p = f.populations();
+             py::array_t<Real> out({py::ssize_t(27), py::ssize_t(f.shape().cells())});
+             std::copy(p.begin(), p.end(), out.mutable_data());
+             return out; })
+      .def("set_populations", [](FluidLattice& f, py::array_t<Real, py::array::c_style | py::array::forcecast> a,
+                                 long long steps) {
+             f.setPopulations(flatten(a, 27 * f.shape().cells(), "populations"), steps); },
+           py::arg("populations"), py::arg("steps") = 0,
+           "Restore post-collision populations (27, cells) saved by populations().")
+      .def("cell_kinds", [](const FluidLattice& f) {
+             auto k = f.cellKinds();
+             py::array_t<std::uint8_t> out({f.shape().nz, f.shape().ny, f.shape().nx});
+             std::copy(k.begin(), k.end(), out.mutable_data());
+             return out; })
+      .def("total_mass", &FluidLattice::totalMass)
+      .def_property_readonly("variant", &FluidLattice::variant)
+      .def("force_variant", &FluidLattice::forceVariant,
+           "Benchmarks: run a kernel compiled with more features than the scene uses.");
+
+  py::class_<LatticeUnits>(m, "LatticeUnits", "Conversion factors between lattice and SI units.")
+      .def_readonly("dx", &LatticeUnits::dx)
+      .def_readonly("dt", &LatticeUnits::dt)
+      .def_readonly("rho", &LatticeUnits::rho)
+      .def_readonly("tau", &LatticeUnits::tau)
+      .def_readonly("nu_lattice", &LatticeUnits::nuLattice)
+      .def_readonly("mach", &LatticeUnits::mach)
+      .def_property_readonly("velocity", &LatticeUnits::velocity)
+      .def_property_readonly("acceleration", &LatticeUnits::acceleration)
+      .def_property_readonly("pressure", &LatticeUnits::pressure)
+      .def_property_readonly("viscosity", &LatticeUnits::viscosity)
+      .def_property_readonly("force", &LatticeUnits::force);
+  m.def("lattice_units",
+        [](double dx, double nu, double rho, std::optional<double> dt, std::optional<double> uLattice,
+           std::optional<double> uRef, double maxMach) {
+          PhysicalFluid p;
+          p.dx = dx; p.nu = nu; p.rho = rho; p.dt = dt; p.uLattice = uLattice; p.uReference = uRef;
+          p.maxMach = maxMach;
+          return makeLatticeUnits(p);
+        },
+        py::arg("dx"), py::arg("nu"), py::arg("rho"), py::arg("dt") = py::none(),
+        py::arg("u_lattice") = py::none(), py::arg("u_ref") = py::none(), py::arg("max_mach") = 0.1,
+        "Lattice units from dx [m], nu [m^2/s], rho [kg/m^3] and dt [s] or u_lattice with u_ref [m/s].");
+
+  py::class_<VtkImageSeries>(m, "VtkImageSeries", "ParaView .vti files plus a .pvd time series.")
+      .def(py::init<std::string, std::string>(), py::arg("directory"), py::arg("basename") = "fluid")
+      .def_property_readonly("pvd_path", &VtkImageSeries::pvdPath)
+      .def_property_readonly("files", &VtkImageSeries::files);
+  m.def("write_fluid_vtk", &writeFluidVtk, py::arg("series"), py::arg("fluid"), py::arg("units"),
+        py::arg("origin") = std::array<double, 3>{0, 0, 0});
+}
+
+}  // namespace rockscour::binding

@@ -1,0 +1,46 @@
+// Python module rockscour._core: initialises Kokkos once per process and
+// exposes the compiled core. One file per package of pkg/ registers its part.
+#include <cstdlib>
+
+#include <Kokkos_Core.hpp>
+#include <pybind11/pybind11.h>
+
+#include "pkg/common/Real.hpp"
+#include "plugin/binding/bindings.hpp"
+
+namespace py = pybind11;
+
+namespace rockscour::binding {
+
+// Objects holding Kokkos views must be gone before Kokkos::finalize; the
+// count lets the exit hook skip finalize when Python still keeps some alive.
+int& liveKokkosObjects() {
+  static int count = 0;
+  return count;
+}
+
+}  // namespace rockscour::binding
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "rockscour compiled core (Kokkos lattice Boltzmann, DEM, coupling)";
+  if (!Kokkos::is_initialized()) {
+    // Threads: OMP_NUM_THREADS as usual for OpenMP; ROCKSCOUR_THREADS overrides.
+    Kokkos::InitArguments args;
+    if (const char* t = std::getenv("ROCKSCOUR_THREADS")) args.num_threads = std::atoi(t);
+    Kokkos::initialize(args);
+    auto atexit = py::module_::import("atexit");
+    atexit.attr("register")(py::cpp_function([]() {
+      if (Kokkos::is_initialized() && rockscour::binding::liveKokkosObjects() == 0)
+        Kokkos::finalize();
+    }));
+  }
+  m.def("kokkos_info", []() {
+    py::dict d;
+    d["execution_space"] = Kokkos::DefaultExecutionSpace::name();
+    d["concurrency"] = Kokkos::DefaultExecutionSpace::concurrency();
+    d["version"] = KOKKOS_VERSION;
+    d["real_bytes"] = int(sizeof(rockscour::Real));
+    return d;
+  }, "Kokkos execution space, thread count, version and floating-point size in bytes.");
+  rockscour::binding::bindLbm(m);
+}

@@ -1,0 +1,181 @@
+"""D3Q27 lattice Boltzmann fluid in physical (SI) units.
+
+The fluid lives on a regular grid of ``shape = (nx, ny, nz)`` cells of size
+``dx``; cell ``(i, j, k)`` has its centre at ``origin + (i + 1/2, j + 1/2, k + 1/2) dx``.
+Arrays returned to Python have shape ``(nz, ny, nx)`` (vectors ``(3, nz, ny, nx)``),
+x varying fastest, matching the ParaView files.
+"""
+import math
+
+import numpy as np
+
+from . import _core
+
+FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
+
+_FACE_TYPES = {
+    "periodic": _core.FaceType.periodic,
+    "no_slip": _core.FaceType.no_slip,
+    "moving_wall": _core.FaceType.moving_wall,
+    "velocity_inlet": _core.FaceType.velocity_inlet,
+    "pressure_outlet": _core.FaceType.pressure_outlet,
+    "free_slip": _core.FaceType.free_slip,
+}
+
+
+class Fluid:
+    """A 3-D lattice Boltzmann fluid (D3Q27, MRT of Suga et al. 2015 or BGK).
+
+    Parameters (SI units):
+      shape       (nx, ny, nz) number of cells.
+      dx          cell size [m].
+      nu          kinematic viscosity [m^2/s], default 1e-6 (water at 20 C).
+      rho         density [kg/m^3], default 1000.
+      dt          time step [s]; or give ``u_lattice`` and ``u_ref``: the lattice
+                  velocity (e.g. 0.05) that the physical velocity ``u_ref`` [m/s]
+                  maps to, which sets dt = u_lattice dx / u_ref.
+      collision   'mrt' (default) or 'bgk'.
+      les         WALE subgrid model on (default off); ``c_wale`` its constant (0.5).
+      gravity     body acceleration vector [m/s^2], any direction.
+      boundaries  dict face -> rule, faces 'x-', 'x+', 'y-', 'y+', 'z-', 'z+'
+                  (missing faces are periodic). Rules: 'periodic', 'no_slip',
+                  'free_slip', ('moving_wall', (ux, uy, uz) [m/s]),
+                  ('velocity_inlet', (ux, uy, uz) [m/s]),
+                  ('pressure_outlet', p [Pa] relative to the reference pressure).
+      max_mach    largest lattice Mach number accepted (default 0.1, at most 0.4).
+      origin      position of the grid's lower corner [m].
+    """
+
+    def __init__(self, shape, dx, nu=1e-6, rho=1000.0, dt=None, u_lattice=None, u_ref=None,
+                 collision="mrt", les=False, c_wale=0.5, gravity=(0.0, 0.0, 0.0),
+                 boundaries=None, max_mach=0.1, origin=(0.0, 0.0, 0.0)):
+        shape = tuple(int(n) for n in shape)
+        if len(shape) != 3 or min(shape) < 1:
+            raise ValueError(f"shape must be three positive cell counts, got {shape}")
+        self.units = _core.lattice_units(dx=dx, nu=nu, rho=rho, dt=dt, u_lattice=u_lattice,
+                                         u_ref=u_ref, max_mach=max_mach)
+        if collision not in ("mrt", "bgk"):
+            raise ValueError(f"collision must be 'mrt' or 'bgk', got {collision!r}")
+        s = _core.FluidSettings()
+        s.shape = list(shape)
+        s.collision = getattr(_core.CollisionModel, collision)
+        s.tau = self.units.tau
+        s.les = bool(les)
+        s.c_wale = float(c_wale)
+        s.max_mach = float(max_mach)
+        s.gravity = self._lattice_acceleration(gravity)
+        for face, rule in (boundaries or {}).items():
+            if face not in FACES:
+                raise ValueError(f"unknown face {face!r}; faces are {FACES}")
+            s.set_face(FACES.index(face), self._face_rule(face, rule))
+        self.settings = s
+        self.lattice = _core.FluidLattice(s)
+        self.origin = tuple(float(o) for o in origin)
+        self._series = None
+
+    # -- set-up ---------------------------------------------------------
+    def _lattice_acceleration(self, g):
+        g = [float(v) for v in g]
+        if len(g) != 3 or not all(math.isfinite(v) for v in g):
+            raise ValueError(f"gravity must be three finite numbers [m/s^2], got {g}")
+        return [v / self.units.acceleration for v in g]
+
+    def _face_rule(self, face, rule):
+        name, value = (rule, None) if isinstance(rule, str) else (rule[0], rule[1])
+        if name not in _FACE_TYPES:
+            raise ValueError(f"boundary of face {face}: unknown rule {name!r}; "
+                             f"rules are {sorted(_FACE_TYPES)}")
+        velocity, density = (0.0, 0.0, 0.0), 1.0
+        if name in ("moving_wall", "velocity_inlet"):
+            if value is None or len(value) != 3:
+                raise ValueError(f"boundary of face {face}: {name} needs a velocity (ux, uy, uz) [m/s]")
+            velocity = tuple(float(v) / self.units.velocity for v in value)
+        elif name == "pressure_outlet":
+            if value is None:
+                raise ValueError(f"boundary of face {face}: pressure_outlet needs a pressure [Pa]")
+            density = 1.0 + 3.0 * float(value) / self.units.pressure
+        elif value is not None:
+            raise ValueError(f"boundary of face {face}: {name} takes no value")
+        return _core.FaceRule(_FACE_TYPES[name], velocity, density)
+
+    @property
+    def shape(self):
+        return tuple(self.lattice.shape)
+
+    @property
+    def tau(self):
+        return self.units.tau
+
+    @property
+    def dt(self):
+        return self.units.dt
+
+    @property
+    def time(self):
+        """Physical time [s] of the current state."""
+        return self.lattice.steps * self.units.dt
+
+    def cell_centres(self):
+        """Coordinates x, y, z [m] of the cell centres, each of shape (n_axis,)."""
+        return tuple(self.origin[a] + (np.arange(n) + 0.5) * self.units.dx
+                     for a, n in enumerate(self.shape))
+
+    def set_solid(self, mask):
+        """Fixed solid cells: boolean array (nz, ny, nx), True = solid (no-slip)."""
+        self.lattice.set_solid(np.asarray(mask, dtype=np.uint8))
+
+    def initialise(self, velocity=None, density=None):
+        """Equilibrium state from velocity [m/s] (3, nz, ny, nx) and density [kg/m^3]."""
+        nx, ny, nz = self.shape
+        u = np.zeros((3, nz, ny, nx)) if velocity is None else np.asarray(velocity, float)
+        r = np.full((nz, ny, nx), self.units.rho) if density is None else np.broadcast_to(
+            np.asarray(density, float), (nz, ny, nx))
+        self.lattice.initialise(r / self.units.rho, u / self.units.velocity)
+
+    # -- time stepping ----------------------------------------------------
+    def run(self, steps, vtk_dir=None, vtk_every=0, basename="fluid"):
+        """Advance ``steps`` time steps. With ``vtk_dir`` and ``vtk_every > 0``,
+        ParaView files are written every ``vtk_every`` steps (and at the end)
+        into vtk_dir, indexed by ``<basename>.pvd``. Raises DivergenceError
+        (step and cell) if the flow blows up."""
+        steps = int(steps)
+        if vtk_dir is None or vtk_every <= 0:
+            self.lattice.step(steps)
+            return
+        if self._series is None:
+            self._series = _core.VtkImageSeries(str(vtk_dir), basename)
+            self.write_vtk()
+        done = 0
+        while done < steps:
+            chunk = min(int(vtk_every), steps - done)
+            self.lattice.step(chunk)
+            done += chunk
+            self.write_vtk()
+
+    def write_vtk(self, vtk_dir=None, basename="fluid"):
+        """Write the current state as one .vti file of the .pvd series."""
+        if self._series is None:
+            self._series = _core.VtkImageSeries(str(vtk_dir or "."), basename)
+        _core.write_fluid_vtk(self._series, self.lattice, self.units, self.origin)
+        return self._series.pvd_path
+
+    # -- fields (SI) ------------------------------------------------------
+    def velocity(self):
+        """Velocity [m/s], shape (3, nz, ny, nx)."""
+        return self.lattice.velocity() * self.units.velocity
+
+    def density(self):
+        """Density [kg/m^3], shape (nz, ny, nx)."""
+        return self.lattice.density() * self.units.rho
+
+    def pressure(self):
+        """Pressure relative to the reference state [Pa]: cs^2 (rho - rho0)."""
+        return (self.lattice.density() - 1.0) / 3.0 * self.units.pressure
+
+    def eddy_viscosity(self):
+        """WALE eddy viscosity [m^2/s] (les=True only)."""
+        return self.lattice.eddy_viscosity() * self.units.viscosity
+
+    def mass(self):
+        """Fluid mass in the grid [kg]."""
+        return self.lattice.total_mass() * self.units.rho * self.units.dx ** 3

@@ -1,0 +1,1 @@
+"""Validation cases with analytic solutions, shared by tests/ and bench/."""

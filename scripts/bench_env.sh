@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Create (idempotently) the venv used by the peer benchmark bench/peer_lbmpy.py:
+#   build/bench-venv  (Debian's /usr/bin/python3, --system-site-packages)
+# with lbmpy + pystencils pinned. Prints the venv's python path as the last line.
+#
+#   bash scripts/bench_env.sh
+#   OMP_NUM_THREADS=2 "$(bash scripts/bench_env.sh | tail -n1)" bench/peer_lbmpy.py --n 128
+#
+# Notes:
+# * pystencils 2.0 needs numpy>=2, so the venv gets its own numpy (shadowing Debian's 1.24;
+#   pip warns that Debian's scipy wants numpy<1.27 -- harmless, scipy is not used).
+# * Kernels are JIT-compiled with the system g++ (-Ofast -fopenmp -march=native).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/build/bench-venv"
+BASE_PY=/usr/bin/python3
+
+LBMPY_VERSION=2.0
+PYSTENCILS_VERSION=2.0
+NUMPY_VERSION=2.4.6
+SYMPY_VERSION=1.14.0
+
+if [ ! -x "$VENV/bin/python" ]; then
+    echo "creating venv $VENV" >&2
+    mkdir -p "$ROOT/build"
+    "$BASE_PY" -m venv --system-site-packages "$VENV"
+fi
+
+have_pins() {
+    "$VENV/bin/python" - "$LBMPY_VERSION" "$PYSTENCILS_VERSION" <<'EOF' >/dev/null 2>&1
+import sys
+import lbmpy, pystencils, numpy
+assert lbmpy.__version__ == sys.argv[1], lbmpy.__version__
+assert pystencils.__version__ == sys.argv[2], pystencils.__version__
+assert int(numpy.__version__.split(".")[0]) >= 2, numpy.__version__
+EOF
+}
+
+if have_pins; then
+    echo "lbmpy $LBMPY_VERSION / pystencils $PYSTENCILS_VERSION already installed in $VENV" >&2
+else
+    echo "installing lbmpy==$LBMPY_VERSION pystencils==$PYSTENCILS_VERSION into $VENV" >&2
+    "$VENV/bin/python" -m pip install --disable-pip-version-check -q \
+        "lbmpy==$LBMPY_VERSION" "pystencils==$PYSTENCILS_VERSION" \
+        "numpy==$NUMPY_VERSION" "sympy==$SYMPY_VERSION" >&2 || true  # checked below
+    if ! have_pins; then
+        echo "error: lbmpy/pystencils not importable from $VENV after install" >&2
+        exit 1
+    fi
+fi
+
+if ! command -v g++ >/dev/null 2>&1; then
+    echo "warning: g++ not found; pystencils needs it to JIT-compile kernels (apt-get install g++)" >&2
+fi
+
+echo "$VENV/bin/python"
