@@ -15,7 +15,12 @@ What is measured per time step (fully periodic n^3 box, one ghost layer):
     int" / "cannot determine truth value of Relational", so it is not offered.)
   * the generated OpenMP kernel: pull from src, collide, write dst;
   * pointer swap src <-> dst.
-The periodicity cost is inside the timed loop. MLUPS = n^3 * steps / time / 1e6.
+The periodicity cost is inside the timed loop. MLUPS = n^3 * steps / time / 1e6 (median of
+--repeat timed runs; best run and the median single-step rate are reported too).
+Codegen: double precision, OpenMP (thread count from OMP_NUM_THREADS; the number printed is
+omp_get_max_threads() of the kernels' libgomp), SIMD intrinsics where pystencils supports the CPU.
+Sanity line: Taylor-Green vortex on a small grid -- mass drift, finiteness, and the kinetic-energy
+decay over 100 steps against exp(-4 nu k^2 t), nu = (1/omega - 1/2)/3.
 """
 
 import argparse
@@ -37,12 +42,11 @@ def parse_args():
     p.add_argument("--min-time", type=float, default=3.0, help="target timed duration for --steps auto")
     p.add_argument("--warmup", type=int, default=3, help="untimed warm-up steps")
     p.add_argument("--repeat", type=int, default=3,
-                   help="time the N steps this many times; mlups = median repeat (best also reported)")
+                   help="number of timed runs; mlups = median run (best also reported)")
     p.add_argument("--methods", default="srt,mrt", help="comma list of srt,mrt")
     p.add_argument("--omega", type=float, default=1.8, help="shear relaxation rate (others 1.0 for MRT)")
     p.add_argument("--vectorise", choices=["auto", "on", "off"], default="auto",
                    help="auto: try SIMD intrinsics, fall back to scalar codegen")
-    p.add_argument("--nt-stores", action="store_true", help="non-temporal stores for dst (vector path only)")
     p.add_argument("--incompressible", action="store_true",
                    help="incompressible equilibrium (default: compressible)")
     p.add_argument("--sanity-n", type=int, default=24, help="grid for the quick correctness check (0 = skip)")
@@ -117,14 +121,13 @@ def omp_threads():
     return None
 
 
-def kernel_config(target, fields_for_nt=None):
+def kernel_config(target):
     kc = CreateKernelConfig(target=target, default_dtype="float64", jit=JIT)
     kc.cpu.openmp.enable = True
     if target.is_vector_cpu():
         kc.cpu.vectorize.enable = True
-        kc.cpu.vectorize.assume_inner_stride_one = True
-        if fields_for_nt:
-            kc.cpu.vectorize.use_nontemporal_stores = fields_for_nt
+        kc.cpu.vectorize.assume_inner_stride_one = True  # fzyx: x is the unit-stride axis
+        # (use_nontemporal_stores was tried: pystencils 2.0 still emits plain storeu, so it is not used)
     return kc
 
 
@@ -137,7 +140,8 @@ SRC_F, DST_F = ps.fields("src(27), dst(27): float64[3D]", layout="fzyx")
 
 
 def build_lb_kernel(method_name):
-    """Return (compiled kernel, lb_method, info dict)."""
+    """Generate + compile the stream-pull-collide kernel; try SIMD targets (AVX512, AVX2, SSE, as the CPU
+    flags allow) and fall back to the scalar GenericCPU target. Returns (compiled kernel, info dict)."""
     stencil = LBStencil(Stencil.D3Q27)
     method = {"srt": Method.SRT, "mrt": Method.MRT}[method_name]
     # MRT: lbmpy's orthogonal D3Q27 moments (Gram-Schmidt, shear/bulk separated); with only
@@ -158,7 +162,7 @@ def build_lb_kernel(method_name):
     for target in targets:
         try:
             t1 = time.perf_counter()
-            kc = kernel_config(target, ["dst"] if ARGS.nt_stores else None)
+            kc = kernel_config(target)
             kernel = ps.create_kernel(update_rule, config=kc)
             t2 = time.perf_counter()
             func = kernel.compile()

@@ -1,6 +1,8 @@
 #pragma once
 // Single-relaxation-time (BGK) collision: every non-equilibrium moment relaxes
 // with the shear rate omega = 1/tau. Reference model beside MrtSuga.
+#include "pkg/common/Pack.hpp"
+#include "pkg/common/Unroll.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 
 namespace rockscour::lbm {
@@ -10,9 +12,13 @@ struct BgkCollision {
   static constexpr const char* name = "BGK";
   struct Rates {};  // BGK has no rates besides the shear one
 
-  // h holds f - feq (+ Fbar/2); on return it holds the collision change K h.
-  KOKKOS_INLINE_FUNCTION static void relax(Real h[d3q27::Q], Real omegaShear, const Rates&) {
-    for (int q = 0; q < d3q27::Q; ++q) h[q] *= omegaShear;
+  // h holds f - feq (+ Fbar/2); on return it holds (1 - omega) h, the
+  // non-equilibrium part that survives the collision. T is Real or a Pack.
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void relax(T h[d3q27::Q], const T& omegaShear, const Rates&) {
+    const T keep = ScalarOfT<T>(1) - omegaShear;
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) h[q] *= keep;
   }
 };
 

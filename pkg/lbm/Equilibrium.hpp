@@ -1,16 +1,35 @@
 #pragma once
 // Second-order polynomial equilibrium of the D3Q27 lattice (the one Suga et
-// al. 2015 relax towards, also used by BGK).
+// al. 2015 relax towards, also used by BGK). T is Real or a Pack of cells.
+#include "pkg/common/Pack.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 
 namespace rockscour::lbm {
 
-template <class Real>
-KOKKOS_INLINE_FUNCTION Real equilibrium(int q, Real rho, Real ux, Real uy, Real uz) {
-  const Real cu = d3q27::cx(q) * ux + d3q27::cy(q) * uy + d3q27::cz(q) * uz;
-  const Real u2 = ux * ux + uy * uy + uz * uz;
-  return d3q27::weight<Real>(q) * rho *
+// c_q . (ax, ay, az) using only the non-zero velocity components.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION T dotLattice(int q, const T& ax, const T& ay, const T& az) {
+  T sum;
+  bool started = false;
+  addSigned(sum, started, d3q27::cx(q), ax);
+  addSigned(sum, started, d3q27::cy(q), ay);
+  addSigned(sum, started, d3q27::cz(q), az);
+  return started ? sum : T(ScalarOfT<T>(0));
+}
+
+// From cu = c_q.u and u2 = |u|^2, which callers share between directions.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION T equilibriumFromProjection(int q, const T& rho, const T& cu,
+                                                        const T& u2) {
+  using Real = ScalarOfT<T>;
+  return (d3q27::weight<Real>(q) * rho) *
          (Real(1) + Real(3) * cu + Real(4.5) * cu * cu - Real(1.5) * u2);
+}
+
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION T equilibrium(int q, const T& rho, const T& ux, const T& uy,
+                                          const T& uz, const T& u2) {
+  return equilibriumFromProjection(q, rho, dotLattice(q, ux, uy, uz), u2);
 }
 
 }  // namespace rockscour::lbm

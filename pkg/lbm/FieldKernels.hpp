@@ -19,10 +19,12 @@ struct InitialiseEquilibrium {
   Real gravity[3];
   KOKKOS_INLINE_FUNCTION void operator()(const long long cell) const {
     const Real r = rho(cell), ux = u(0, cell), uy = u(1, cell), uz = u(2, cell);
+    const Real u2 = ux * ux + uy * uy + uz * uz;
+    const Real Fx = r * gravity[0], Fy = r * gravity[1], Fz = r * gravity[2];
+    const Real uF = ux * Fx + uy * Fy + uz * Fz;
     for (int q = 0; q < d3q27::Q; ++q)
-      f(q, cell) = equilibrium(q, r, ux, uy, uz) +
-                   Real(0.5) * guoSource(q, ux, uy, uz, r * gravity[0], r * gravity[1],
-                                         r * gravity[2]);
+      f(q, cell) = equilibrium(q, r, ux, uy, uz, u2) +
+                   Real(0.5) * guoSource(q, dotLattice(q, ux, uy, uz), uF, Fx, Fy, Fz);
   }
 };
 

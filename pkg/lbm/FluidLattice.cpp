@@ -116,6 +116,14 @@ void FluidLattice::classifyCells() {
   auto host = Kokkos::create_mirror_view(kinds_);
   for (long long i = 0; i < sh.cells(); ++i) host(i) = kinds[i];
   Kokkos::deep_copy(kinds_, host);
+  if (!lineInterior_.extent(0)) lineInterior_ = CellKindView("line_interior", (long long)sh.ny * sh.nz);
+  auto lines = Kokkos::create_mirror_view(lineInterior_);
+  for (long long line = 0; line < (long long)sh.ny * sh.nz; ++line) {
+    bool interior = true;
+    for (int x = 1; x + 1 < sh.nx && interior; ++x) interior = kinds[line * sh.nx + x] == FluidInterior;
+    lines(line) = interior;
+  }
+  Kokkos::deep_copy(lineInterior_, lines);
 }
 
 KernelVariant FluidLattice::sceneVariant() const {
@@ -239,6 +247,7 @@ void FluidLattice::launch() {
   k.pull.shape = settings_.shape;
   k.pull.box = settings_.box;
   k.pull.kinds = kinds_;
+  k.lineInterior = lineInterior_;
   for (int a = 0; a < 3; ++a) k.pull.gravity[a] = Real(settings_.gravity[a]);
   k.dst = fDst_;
   k.omegaShear = Real(1.0 / settings_.tau);

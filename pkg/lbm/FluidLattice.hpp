@@ -91,6 +91,7 @@ class FluidLattice {
   FluidSettings settings_;
   PopulationView<Real> fSrc_, fDst_;
   CellKindView kinds_;
+  CellKindView lineInterior_;  // per x-line: cells 1..nx-2 all FluidInterior
   std::vector<std::uint8_t> solidHost_;
   VectorFieldView<Real> velocityOld_, velocityNew_;
   ScalarFieldView<Real> eddyViscosity_;

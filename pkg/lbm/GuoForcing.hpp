@@ -5,17 +5,16 @@
 //   f* = f - K (f - feq + Fbar/2) + Fbar,
 // which is the moment-space form (I - K/2) M Fbar for MRT and the usual
 // (1 - omega/2) Fbar for BGK. The velocity is then u = (sum c f + F/2)/rho.
-#include "pkg/lbm/D3Q27.hpp"
+#include "pkg/lbm/Equilibrium.hpp"
 
 namespace rockscour::lbm {
 
-template <class Real>
-KOKKOS_INLINE_FUNCTION Real guoSource(int q, Real ux, Real uy, Real uz, Real Fx, Real Fy,
-                                      Real Fz) {
-  const int ex = d3q27::cx(q), ey = d3q27::cy(q), ez = d3q27::cz(q);
-  const Real cF = ex * Fx + ey * Fy + ez * Fz;
-  const Real uF = ux * Fx + uy * Fy + uz * Fz;
-  const Real cu = ex * ux + ey * uy + ez * uz;
+// cu = c_q.u and uF = u.F are precomputed by the caller.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION T guoSource(int q, const T& cu, const T& uF, const T& Fx,
+                                        const T& Fy, const T& Fz) {
+  using Real = ScalarOfT<T>;
+  const T cF = dotLattice(q, Fx, Fy, Fz);
   return d3q27::weight<Real>(q) * (Real(3) * (cF - uF) + Real(9) * cu * cF);
 }
 

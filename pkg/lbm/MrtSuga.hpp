@@ -1,16 +1,27 @@
 #pragma once
 // D3Q27 multiple-relaxation-time collision of Suga, Kuwata, Takashima &
-// Chikasue (2015), Comput. Math. Appl. 69, 518-529.
+// Chikasue (2015), Comput. Math. Appl. 69, 518-529: their 27 moment
+// polynomials (1, c, c^2, 2cx^2-cy^2-cz^2, ..., cx cy cz) and relaxation
+// rates, orthogonalised with respect to the lattice weights.
 //
-// Suga's 27 moments are the Gram-Schmidt orthogonalisation (plain dot product
-// over the 27 velocities) of the polynomials 1, c, c^2, 2cx^2-cy^2-cz^2, ...,
-// cx cy cz, relaxed with a diagonal rate matrix S. Because every one of them
-// lies in one symmetry class of the tensor-product basis
-//   T_abc(c) = P_a(cx) P_b(cy) P_c(cz),  P_0 = 1, P_1 = c, P_2 = 3c^2 - 2,
-// (itself orthogonal), M^-1 S M is block-diagonal in T: the relaxation below
-// acts class by class, and the transforms to and from T factorise into three
-// 1-D passes (about 330 flops instead of two dense 27x27 products). The
-// equality with the dense Suga operator is checked in tests/test_lbm_mrt.py.
+// Why weighted: orthogonalised with the plain dot product (as the polynomial
+// list is usually read), the moments of the rest equilibrium w_q rho are not
+// zero beyond density, density fluctuations feed the fast-relaxing moments,
+// and a fluid at rest is linearly unstable at the paper's rates (largest
+// amplification 1.03 per step at tau = 0.6 on 16^3; tests/test_lbm_mrt.py
+// computes it). With weighted orthogonality the linearised collision is
+// symmetric in the weighted inner product and every mode decays.
+//
+// Every orthogonalised moment lies in one symmetry class of the weighted
+// tensor-product (Hermite) basis
+//   T_abc(c) = P_a(cx) P_b(cy) P_c(cz),  P_0 = 1, P_1 = c, P_2 = 3c^2 - 1,
+// so M^-1 S M is block-diagonal in T: the relaxation below acts class by
+// class, and the transforms to and from T factorise into three 1-D passes
+// (about 330 flops instead of two dense 27x27 products). Equality with the
+// dense operator built from Suga's polynomials is checked in
+// tests/test_lbm_mrt.py.
+#include "pkg/common/Pack.hpp"
+#include "pkg/common/Unroll.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 
 namespace rockscour::lbm {
@@ -33,79 +44,104 @@ struct MrtSuga {
     Real thirdXYZ = Real(1.74);       // s_26: cx cy cz
   };
 
-  KOKKOS_INLINE_FUNCTION static Real thirdOrderRate(Real omegaShear) {
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static T thirdOrderRate(const T& omegaShear) {
     return Real(8) * (Real(2) - omegaShear) / (Real(8) - omegaShear);
   }
 
   // Moment index in the tensor-product basis: a + 3b + 9c for T_abc.
-  KOKKOS_INLINE_FUNCTION static void forward1d(Real& a, Real& b, Real& c) {
-    const Real s = a + c;
-    const Real m0 = s + b, m1 = c - a;
-    const Real m2 = s - Real(2) * b;  // P_2 = 3c^2 - 2: +1 at c = +-1, -2 at c = 0
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void forward1d(T& a, T& b, T& c) {
+    const T s = a + c;
+    const T m0 = s + b, m1 = c - a;
+    const T m2 = Real(2) * s - b;  // P_2 = 3c^2 - 1: 2 at c = +-1, -1 at c = 0
     a = m0;
     b = m1;
     c = m2;
   }
-  // Inverse of forward1d: h(c) = sum_n m_n P_n(c) / |P_n|^2, norms 3, 2, 6.
-  KOKKOS_INLINE_FUNCTION static void inverse1d(Real& m0, Real& m1, Real& m2) {
-    const Real t0 = m0 * (Real(1) / Real(3));
-    const Real t2 = m2 * (Real(1) / Real(6));
-    const Real t1 = m1 * Real(0.5);
-    const Real hm = t0 - t1 + t2;
-    const Real h0 = t0 - Real(2) * t2;
-    const Real hp = t0 + t1 + t2;
+  // Inverse of forward1d: h(c) = w(c) sum_n m_n P_n(c) / N_n with the
+  // weighted norms N = 1, 1/3, 2 and w = 1/6, 2/3, 1/6.
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void inverse1d(T& m0, T& m1, T& m2) {
+    const T side = (m0 + m2) * (Real(1) / Real(6));
+    const T odd = m1 * Real(0.5);
+    const T hm = side - odd;
+    const T h0 = (m0 - Real(0.5) * m2) * (Real(2) / Real(3));
+    const T hp = side + odd;
     m0 = hm;
     m1 = h0;
     m2 = hp;
   }
 
-  template <class Op>
-  KOKKOS_INLINE_FUNCTION static void threePasses(Real v[d3q27::Q], Op op) {
+  struct Forward {
+    template <class T>
+    KOKKOS_FORCEINLINE_FUNCTION void operator()(T& a, T& b, T& c) const { forward1d(a, b, c); }
+  };
+  struct Inverse {
+    template <class T>
+    KOKKOS_FORCEINLINE_FUNCTION void operator()(T& a, T& b, T& c) const { inverse1d(a, b, c); }
+  };
+
+  template <class T, class Op>
+  KOKKOS_FORCEINLINE_FUNCTION static void threePasses(T v[d3q27::Q], Op op) {
+    ROCKSCOUR_UNROLL
     for (int k = 0; k < 9; ++k) op(v[3 * k], v[3 * k + 1], v[3 * k + 2]);  // x lines
-    for (int k = 0; k < 3; ++k)
+    ROCKSCOUR_UNROLL
+    for (int k = 0; k < 3; ++k) {
+      ROCKSCOUR_UNROLL
       for (int i = 0; i < 3; ++i) op(v[i + 9 * k], v[i + 3 + 9 * k], v[i + 6 + 9 * k]);  // y
+    }
+    ROCKSCOUR_UNROLL
     for (int i = 0; i < 9; ++i) op(v[i], v[i + 9], v[i + 18]);  // z lines
   }
 
-  // Relax a class of three moments with equal norms: the isotropic part
-  // (their mean) with sTrace, the deviatoric part with sDev.
-  KOKKOS_INLINE_FUNCTION static void relaxTraceDeviator(Real& a, Real& b, Real& c, Real sTrace,
-                                                        Real sDev) {
-    const Real mean = (a + b + c) * (Real(1) / Real(3));
-    const Real shift = (sTrace - sDev) * mean;
-    a = sDev * a + shift;
-    b = sDev * b + shift;
-    c = sDev * c + shift;
+  // A class of three moments with equal norms: the isotropic part (their
+  // mean) is kept by kTrace, the deviatoric part by kDev (k = 1 - s).
+  template <class T, class KTrace, class KDev>
+  KOKKOS_FORCEINLINE_FUNCTION static void keepTraceDeviator(T& a, T& b, T& c, const KTrace& kTrace,
+                                                            const KDev& kDev) {
+    const T shift = (kTrace - kDev) * ((a + b + c) * (Real(1) / Real(3)));
+    a = kDev * a + shift;
+    b = kDev * b + shift;
+    c = kDev * c + shift;
   }
-  // Relax a pair of third-order moments: symmetric sum with sSym, difference with sAnti.
-  KOKKOS_INLINE_FUNCTION static void relaxPair(Real& a, Real& b, Real sSym, Real sAnti) {
-    const Real sym = Real(0.5) * (a + b), anti = Real(0.5) * (a - b);
-    a = sSym * sym + sAnti * anti;
-    b = sSym * sym - sAnti * anti;
+  // A pair of third-order moments: symmetric sum kept by kSym, difference by kAnti.
+  template <class T, class KAnti>
+  KOKKOS_FORCEINLINE_FUNCTION static void keepPair(T& a, T& b, const T& kSym, const KAnti& kAnti) {
+    const T sym = Real(0.5) * (a + b), anti = Real(0.5) * (a - b);
+    a = kSym * sym + kAnti * anti;
+    b = kSym * sym - kAnti * anti;
   }
 
-  // h holds f - feq (+ Fbar/2); on return it holds M^-1 S M h.
-  KOKKOS_INLINE_FUNCTION static void relax(Real h[d3q27::Q], Real omegaShear, const Rates& r) {
-    threePasses(h, [](Real& a, Real& b, Real& c) { forward1d(a, b, c); });
-    const Real sNu = omegaShear, sQ = thirdOrderRate(omegaShear);
-    h[0] = h[1] = h[3] = h[9] = Real(0);                           // rho, j: conserved
-    relaxTraceDeviator(h[2], h[6], h[18], r.energy, sNu);           // T200 class
-    h[4] *= sNu;                                                    // T110 class
-    h[10] *= sNu;
-    h[12] *= sNu;
-    relaxPair(h[7], h[19], sQ, r.thirdAnti);                        // T120, T102
-    relaxPair(h[5], h[21], sQ, r.thirdAnti);                        // T210, T012
-    relaxPair(h[11], h[15], sQ, r.thirdAnti);                       // T201, T021
-    h[13] *= r.thirdXYZ;                                            // T111
-    relaxTraceDeviator(h[8], h[20], h[24], r.fourthTrace, r.fourthDeviator);  // T220 class
-    h[14] *= r.fourthShear;                                         // T211 class
-    h[16] *= r.fourthShear;
-    h[22] *= r.fourthShear;
-    h[17] *= r.fifth;                                               // T221 class
-    h[23] *= r.fifth;
-    h[25] *= r.fifth;
-    h[26] *= r.sixth;                                               // T222
-    threePasses(h, [](Real& a, Real& b, Real& c) { inverse1d(a, b, c); });
+  // h holds f - feq (+ Fbar/2); on return it holds (I - M^-1 S M) h, the
+  // non-equilibrium part that survives the collision. T is Real or a Pack.
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void relax(T h[d3q27::Q], const T& omegaShear, const Rates& r) {
+    threePasses(h, Forward());
+    const T kNu = Real(1) - omegaShear;
+    const T kQ = Real(1) - thirdOrderRate(omegaShear);
+    const T zero(Real(0));
+    h[0] = h[1] = h[3] = h[9] = zero;                               // rho, j: conserved
+    keepTraceDeviator(h[2], h[6], h[18], Real(1) - r.energy, kNu);  // T200 class
+    h[4] *= kNu;                                                    // T110 class
+    h[10] *= kNu;
+    h[12] *= kNu;
+    const Real kAnti = Real(1) - r.thirdAnti;
+    keepPair(h[7], h[19], kQ, kAnti);                               // T120, T102
+    keepPair(h[5], h[21], kQ, kAnti);                               // T210, T012
+    keepPair(h[11], h[15], kQ, kAnti);                              // T201, T021
+    h[13] *= Real(1) - r.thirdXYZ;                                  // T111
+    keepTraceDeviator(h[8], h[20], h[24], Real(1) - r.fourthTrace,
+                      Real(1) - r.fourthDeviator);                  // T220 class
+    const Real kShear4 = Real(1) - r.fourthShear, kFifth = Real(1) - r.fifth;
+    h[14] *= kShear4;                                               // T211 class
+    h[16] *= kShear4;
+    h[22] *= kShear4;
+    h[17] *= kFifth;                                                // T221 class
+    h[23] *= kFifth;
+    h[25] *= kFifth;
+    h[26] *= Real(1) - r.sixth;                                     // T222
+    threePasses(h, Inverse());
   }
 };
 

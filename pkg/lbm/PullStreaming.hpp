@@ -4,6 +4,7 @@
 // solid cell or lies beyond a non-periodic face, the boundary rule of that
 // face supplies the population instead (BoundaryRules below). Scenes with no
 // walls and no solid cells compile the periodic-only path (Walls = false).
+#include "pkg/common/Unroll.hpp"
 #include "pkg/lbm/Boundary.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 #include "pkg/lbm/LatticeViews.hpp"
@@ -37,6 +38,7 @@ struct PullStreaming {
 
   KOKKOS_INLINE_FUNCTION void gatherPeriodic(int x, int y, int z, Real f[d3q27::Q]) const {
     const WrappedNeighbours<Real> n(shape, x, y, z);
+    ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q)
       f[q] = src(q, shape.index(n.sx[q % 3], n.sy[(q / 3) % 3], n.sz[q / 9]));
   }

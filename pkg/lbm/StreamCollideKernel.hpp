@@ -6,6 +6,7 @@
 //   LES     - WALE eddy viscosity from the stored velocity field,
 //   Walls   - any non-periodic face or solid cell.
 #include "pkg/common/Math.hpp"
+#include "pkg/common/Pack.hpp"
 #include "pkg/lbm/Equilibrium.hpp"
 #include "pkg/lbm/GuoForcing.hpp"
 #include "pkg/lbm/PullStreaming.hpp"
@@ -40,58 +41,174 @@ struct StreamCollideKernel {
   EddyViscosityFields<Real> les;
   DivergenceLimits<Real> limits;
   CellIndexFlag firstDiverged;
+  // Per x-line (index y + ny z): 1 if cells 1..nx-2 are all FluidInterior, so
+  // the line takes the vectorised periodic path. Read only when Walls.
+  Kokkos::View<const std::uint8_t*, MemSpace> lineInterior;
 
   KOKKOS_INLINE_FUNCTION void operator()(const long long item) const {
     int x0, x1, y, z;
     pull.shape.decompose(item, x0, x1, y, z);
+    if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item))) {
+      updateInteriorLine(y, z);
+      return;
+    }
     for (int x = x0; x < x1; ++x) updateCell(x, y, z);
   }
 
+  // Collision of gathered populations f into fOut; u and nuT are the
+  // velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
+  // line). Returns true if some cell's state has diverged.
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION bool collide(const T f[d3q27::Q], const T grad[3][3],
+                                           T fOut[d3q27::Q], T u[3], T& nuT) const {
+    T rho = f[0], jx, jy, jz;
+    bool sx = false, sy = false, sz = false;
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) {
+      if (q) rho += f[q];
+      addSigned(jx, sx, d3q27::cx(q), f[q]);
+      addSigned(jy, sy, d3q27::cy(q), f[q]);
+      addSigned(jz, sz, d3q27::cz(q), f[q]);
+    }
+    const Real* g = pull.gravity;
+    const T inv = Real(1) / rho;
+    const T ux = Forcing ? jx * inv + Real(0.5) * g[0] : jx * inv;
+    const T uy = Forcing ? jy * inv + Real(0.5) * g[1] : jy * inv;
+    const T uz = Forcing ? jz * inv + Real(0.5) * g[2] : jz * inv;
+    u[0] = ux;
+    u[1] = uy;
+    u[2] = uz;
+    const T u2 = ux * ux + uy * uy + uz * uz;
+    const bool diverged = anyOutside(rho, Real(0), limits.rhoMax) |
+                          anyOutside(u2, Real(-1), limits.speed2Max);
+
+    T omega(omegaShear);
+    nuT = T(Real(0));
+    if (LES) {
+      nuT = waleEddyViscosity(grad, les.cWale);
+      omega = Real(1) / (Real(3) * (nuMolecular + nuT) + Real(0.5));
+    }
+    T Fx(Real(0)), Fy(Real(0)), Fz(Real(0)), uF(Real(0));
+    if (Forcing) {
+      Fx = rho * g[0];
+      Fy = rho * g[1];
+      Fz = rho * g[2];
+      uF = ux * Fx + uy * Fy + uz * Fz;
+    }
+    // f* = f - K(f - feq + S/2) + S = feq + (I - K) h + S/2, h = f - feq + S/2:
+    // only h stays live through the moment transforms, f is not needed again.
+    T h[d3q27::Q];
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) {
+      const T cu = dotLattice(q, ux, uy, uz);
+      h[q] = f[q] - equilibriumFromProjection(q, rho, cu, u2);
+      if (Forcing) h[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
+    }
+    Collision::relax(h, omega, rates);
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) {
+      const T cu = dotLattice(q, ux, uy, uz);
+      fOut[q] = equilibriumFromProjection(q, rho, cu, u2) + h[q];
+      if (Forcing) fOut[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
+    }
+    return diverged;
+  }
+
+  // Any cell, any boundary: the general path.
   KOKKOS_INLINE_FUNCTION void updateCell(int x, int y, int z) const {
     const long long cell = pull.shape.index(x, y, z);
     if (Walls && pull.kinds(cell) == SolidCell) return;
-    Real f[d3q27::Q];
+    Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
     pull.gather(x, y, z, cell, f);
+    if (LES) velocityGradient(x, y, z, grad);
+    const bool diverged = collide(f, grad, fOut, u, nuT);
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
+    if (LES) storeVelocity(cell, u, nuT);
+    if (diverged) Kokkos::atomic_fetch_min(&firstDiverged(), cell);
+  }
 
-    Real rho = 0, jx = 0, jy = 0, jz = 0;
+  KOKKOS_INLINE_FUNCTION void storeVelocity(long long cell, const Real u[3], Real nuT) const {
+    les.velocityNew(0, cell) = u[0];
+    les.velocityNew(1, cell) = u[1];
+    les.velocityNew(2, cell) = u[2];
+    les.eddyViscosity(cell) = nuT;
+  }
+
+  // Cells per Pack: one 64-byte vector register (AVX-512) or two of AVX2.
+  static constexpr int lanes = 64 / int(sizeof(Real));
+  using Lanes = Pack<Real, lanes>;
+
+  // A line whose cells 1..nx-2 are interior: every population is a
+  // unit-stride stream, updated a Pack of cells at a time; the cells left
+  // over at the ends take the general path.
+  KOKKOS_INLINE_FUNCTION void updateInteriorLine(int y, int z) const {
+    const LatticeShape& sh = pull.shape;
+    const int nx = sh.nx;
+    const WrappedNeighbours<Real> n(sh, 0, y, z);
+    const Real* in[d3q27::Q];
+    Real* out[d3q27::Q];
+    const long long here = sh.index(0, y, z);
+    ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
-      rho += f[q];
-      jx += d3q27::cx(q) * f[q];
-      jy += d3q27::cy(q) * f[q];
-      jz += d3q27::cz(q) * f[q];
+      const long long row = sh.index(0, n.sy[d3q27::cy(q) + 1], n.sz[d3q27::cz(q) + 1]);
+      in[q] = &pull.src(q, row) - d3q27::cx(q);
+      out[q] = &dst(q, here);
     }
-    const Real* g = pull.gravity;
-    const Real inv = Real(1) / rho;
-    const Real ux = jx * inv + (Forcing ? Real(0.5) * g[0] : Real(0));
-    const Real uy = jy * inv + (Forcing ? Real(0.5) * g[1] : Real(0));
-    const Real uz = jz * inv + (Forcing ? Real(0.5) * g[2] : Real(0));
-    if (!(rho > Real(0) && rho < limits.rhoMax &&
-          ux * ux + uy * uy + uz * uz < limits.speed2Max))
-      Kokkos::atomic_fetch_min(&firstDiverged(), cell);
-
-    Real omega = omegaShear;
+    // Velocity rows of the WALE gradient (only read with LES).
+    long long yLo = here, yHi = here, zLo = here, zHi = here;
+    Real invY = 0, invZ = 0;
     if (LES) {
-      Real grad[3][3];
-      velocityGradient(x, y, z, grad);
-      const Real nuT = waleEddyViscosity(grad, les.cWale);
-      omega = Real(1) / (Real(3) * (nuMolecular + nuT) + Real(0.5));
-      les.velocityNew(0, cell) = ux;
-      les.velocityNew(1, cell) = uy;
-      les.velocityNew(2, cell) = uz;
-      les.eddyViscosity(cell) = nuT;
+      int lo, hi;
+      invY = neighbourRows(1, y, z, lo, hi);
+      yLo = sh.index(0, lo, z);
+      yHi = sh.index(0, hi, z);
+      invZ = neighbourRows(2, y, z, lo, hi);
+      zLo = sh.index(0, y, lo);
+      zHi = sh.index(0, y, hi);
     }
-
-    Real h[d3q27::Q], source[d3q27::Q];
-    for (int q = 0; q < d3q27::Q; ++q) {
-      h[q] = f[q] - equilibrium(q, rho, ux, uy, uz);
-      if (Forcing) {
-        source[q] = guoSource(q, ux, uy, uz, rho * g[0], rho * g[1], rho * g[2]);
-        h[q] += Real(0.5) * source[q];
+    bool diverged = false;
+    int x = 1;
+    for (; x + lanes <= nx - 1; x += lanes) {
+      Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
+      if (LES) {
+        for (int a = 0; a < 3; ++a) {
+          const Real* v = &les.velocityOld(a, 0);
+          grad[a][0] = Real(0.5) * (Lanes::load(v + here + x + 1) - Lanes::load(v + here + x - 1));
+          grad[a][1] = invY * (Lanes::load(v + yHi + x) - Lanes::load(v + yLo + x));
+          grad[a][2] = invZ * (Lanes::load(v + zHi + x) - Lanes::load(v + zLo + x));
+        }
+      }
+      diverged |= collide(f, grad, fOut, u, nuT);
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
+      if (LES) {
+        for (int a = 0; a < 3; ++a) u[a].store(&les.velocityNew(a, here + x));
+        nuT.store(&les.eddyViscosity(here + x));
       }
     }
-    Collision::relax(h, omega, rates);
-    for (int q = 0; q < d3q27::Q; ++q)
-      dst(q, cell) = f[q] - h[q] + (Forcing ? source[q] : Real(0));
+    for (; x < nx - 1; ++x) updateCell(x, y, z);
+    updateCell(0, y, z);
+    updateCell(nx - 1, y, z);
+    // Rare path: redo the line cell by cell to flag the exact cell.
+    if (diverged)
+      for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z);
+  }
+
+  // Neighbour coordinates along axis b (1 or 2) of an x-line and the inverse
+  // span of the difference: central inside or across periodic faces,
+  // one-sided at a non-periodic face.
+  KOKKOS_INLINE_FUNCTION Real neighbourRows(int b, int y, int z, int& lo, int& hi) const {
+    const int c = b == 1 ? y : z;
+    const int n = pull.shape.extent(b);
+    Real span = 2;
+    hi = c + 1 < n ? c + 1 : (pull.box.periodic(b) ? 0 : c);
+    lo = c > 0 ? c - 1 : (pull.box.periodic(b) ? n - 1 : c);
+    if (hi == c) span -= 1;
+    if (lo == c) span -= 1;
+    return span > Real(0) ? Real(1) / span : Real(0);
   }
 
   // Second-order central differences of the stored velocity (one-sided at

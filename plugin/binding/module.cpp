@@ -5,6 +5,7 @@
 #include <Kokkos_Core.hpp>
 #include <pybind11/pybind11.h>
 
+#include "pkg/common/MemoryBandwidth.hpp"
 #include "pkg/common/Real.hpp"
 #include "plugin/binding/bindings.hpp"
 
@@ -24,6 +25,9 @@ int& liveKokkosObjects() {
 PYBIND11_MODULE(_core, m) {
   m.doc() = "rockscour compiled core (Kokkos lattice Boltzmann, DEM, coupling)";
   if (!Kokkos::is_initialized()) {
+    // Kokkos only warns when OMP_PROC_BIND is unset; the thread placement is
+    // left to the OpenMP runtime and the user (benchmarks set it explicitly).
+    setenv("OMP_PROC_BIND", "false", 0);
     // Threads: OMP_NUM_THREADS as usual for OpenMP; ROCKSCOUR_THREADS overrides.
     Kokkos::InitArguments args;
     if (const char* t = std::getenv("ROCKSCOUR_THREADS")) args.num_threads = std::atoi(t);
@@ -42,5 +46,10 @@ PYBIND11_MODULE(_core, m) {
     d["real_bytes"] = int(sizeof(rockscour::Real));
     return d;
   }, "Kokkos execution space, thread count, version and floating-point size in bytes.");
+  m.def("copy_bandwidth", [](double bytes, int repeats) {
+    const auto b = rockscour::measureCopyBandwidth(bytes, repeats);
+    return b.bytesPerSecond;
+  }, py::arg("array_bytes") = 512e6, py::arg("repeats") = 10,
+  "STREAM-like copy bandwidth [bytes/s] (read + write) of the default execution space.");
   rockscour::binding::bindLbm(m);
 }

@@ -1,0 +1,130 @@
+#pragma once
+// A fixed group of W values updated in lock-step: the physics of one cell is
+// written once, as a template on its number type, and runs either on a Real
+// (one cell: GPU threads, boundary cells) or on a Pack (W consecutive cells
+// of an x-line on CPUs), whose element-wise loops the compiler turns into
+// SIMD instructions. Only the operations the kernels need are defined.
+#include <Kokkos_Core.hpp>
+
+#include "pkg/common/Math.hpp"
+
+namespace rockscour {
+
+template <class Real, int W>
+struct Pack {
+  Real v[W];
+  static constexpr int width = W;
+
+  Pack() = default;
+  KOKKOS_FORCEINLINE_FUNCTION Pack(Real s) {
+    for (int l = 0; l < W; ++l) v[l] = s;
+  }
+  KOKKOS_FORCEINLINE_FUNCTION static Pack load(const Real* p) {
+    Pack r;
+    for (int l = 0; l < W; ++l) r.v[l] = p[l];
+    return r;
+  }
+  KOKKOS_FORCEINLINE_FUNCTION void store(Real* p) const {
+    for (int l = 0; l < W; ++l) p[l] = v[l];
+  }
+#define ROCKSCOUR_PACK_ASSIGN(op)                                              \
+  KOKKOS_FORCEINLINE_FUNCTION Pack& operator op(const Pack& o) {               \
+    for (int l = 0; l < W; ++l) v[l] op o.v[l];                                \
+    return *this;                                                              \
+  }
+  ROCKSCOUR_PACK_ASSIGN(+=)
+  ROCKSCOUR_PACK_ASSIGN(-=)
+  ROCKSCOUR_PACK_ASSIGN(*=)
+  ROCKSCOUR_PACK_ASSIGN(/=)
+#undef ROCKSCOUR_PACK_ASSIGN
+  KOKKOS_FORCEINLINE_FUNCTION Pack operator-() const {
+    Pack r;
+    for (int l = 0; l < W; ++l) r.v[l] = -v[l];
+    return r;
+  }
+};
+
+#define ROCKSCOUR_PACK_BINARY(op)                                                          \
+  template <class Real, int W>                                                             \
+  KOKKOS_FORCEINLINE_FUNCTION Pack<Real, W> operator op(Pack<Real, W> a,                   \
+                                                        const Pack<Real, W>& b) {          \
+    return a op## = b;                                                                     \
+  }                                                                                        \
+  template <class Real, int W>                                                             \
+  KOKKOS_FORCEINLINE_FUNCTION Pack<Real, W> operator op(Pack<Real, W> a, Real b) {         \
+    return a op## = Pack<Real, W>(b);                                                      \
+  }                                                                                        \
+  template <class Real, int W>                                                             \
+  KOKKOS_FORCEINLINE_FUNCTION Pack<Real, W> operator op(Real a, const Pack<Real, W>& b) {  \
+    return Pack<Real, W>(a) op## = b;                                                      \
+  }
+ROCKSCOUR_PACK_BINARY(+)
+ROCKSCOUR_PACK_BINARY(-)
+ROCKSCOUR_PACK_BINARY(*)
+ROCKSCOUR_PACK_BINARY(/)
+#undef ROCKSCOUR_PACK_BINARY
+
+// Element-wise functions, with scalar twins so templates call them uniformly.
+template <class Real, int W>
+KOKKOS_FORCEINLINE_FUNCTION Pack<Real, W> sqrt(Pack<Real, W> a) {
+  for (int l = 0; l < W; ++l) a.v[l] = math::sqrt(a.v[l]);
+  return a;
+}
+template <class Real, int W>
+KOKKOS_FORCEINLINE_FUNCTION Pack<Real, W> max(Pack<Real, W> a, Real b) {
+  for (int l = 0; l < W; ++l) a.v[l] = a.v[l] > b ? a.v[l] : b;
+  return a;
+}
+// True if any lane violates lo < a < hi (NaN included).
+template <class Real, int W>
+KOKKOS_FORCEINLINE_FUNCTION bool anyOutside(const Pack<Real, W>& a, Real lo, Real hi) {
+  int bad = 0;
+  for (int l = 0; l < W; ++l) bad |= !(a.v[l] > lo && a.v[l] < hi);
+  return bad != 0;
+}
+
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION Real sqrt(Real a) {
+  return math::sqrt(a);
+}
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION Real max(Real a, Real b) {
+  return a > b ? a : b;
+}
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION bool anyOutside(Real a, Real lo, Real hi) {
+  return !(a > lo && a < hi);
+}
+
+}  // namespace rockscour
+
+namespace rockscour {
+
+// The scalar type behind a number type (Real itself, or a Pack's element).
+template <class T>
+struct ScalarOf {
+  using type = T;
+};
+template <class Real, int W>
+struct ScalarOf<Pack<Real, W>> {
+  using type = Real;
+};
+template <class T>
+using ScalarOfT = typename ScalarOf<T>::type;
+
+// a*e for an integer e in {-1, 0, 1} known after unrolling: no multiply, and
+// no "0*a" that IEEE arithmetic would forbid the compiler to drop.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void addSigned(T& sum, bool& started, int e, const T& a) {
+  if (e == 0) return;
+  if (!started) {
+    sum = e > 0 ? a : -a;
+    started = true;
+  } else if (e > 0) {
+    sum += a;
+  } else {
+    sum -= a;
+  }
+}
+
+}  // namespace rockscour

@@ -1,0 +1,77 @@
+"""Run by tests/test_lbm_threads.py in a subprocess with a given
+OMP_NUM_THREADS: builds a scene, runs it and prints one JSON line with the
+thread count Kokkos uses and sha256 digests of the resulting state.
+
+usage: python helpers_threads.py walls|periodic [steps]
+"""
+import hashlib
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "plugin"))
+
+import numpy as np  # noqa: E402
+
+from rockscour import _core, kokkos_info  # noqa: E402
+
+
+def scene(name):
+    nx, ny, nz = 20, 18, 16
+    s = _core.FluidSettings()
+    s.shape = [nx, ny, nz]
+    s.tau = 0.6
+    rng = np.random.default_rng(2024)
+    u = 0.03 * rng.uniform(-1, 1, (3, nz, ny, nx))
+    if name == "walls":
+        # x periodic, free-slip y faces, no-slip bottom, moving lid; solid block,
+        # gravity, MRT with WALE.
+        s.collision = _core.CollisionModel.mrt
+        s.les = True
+        s.gravity = [2e-5, 0.0, -1e-5]
+        s.set_face(2, _core.FaceRule(_core.FaceType.free_slip))
+        s.set_face(3, _core.FaceRule(_core.FaceType.free_slip))
+        s.set_face(4, _core.FaceRule(_core.FaceType.no_slip))
+        s.set_face(5, _core.FaceRule(_core.FaceType.moving_wall, (0.04, 0.01, 0.0)))
+        L = _core.FluidLattice(s)
+        solid = np.zeros((nz, ny, nx), np.uint8)
+        solid[3:8, 5:11, 7:12] = 1
+        L.set_solid(solid)
+    elif name == "periodic":
+        s.collision = _core.CollisionModel.bgk
+        L = _core.FluidLattice(s)
+    else:
+        raise SystemExit(f"unknown scene {name!r}")
+    L.initialise(1 + 0.01 * rng.uniform(-1, 1, (nz, ny, nx)), u)
+    return L
+
+
+def digest(a):
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+
+
+def main():
+    name = sys.argv[1]
+    steps = int(sys.argv[2]) if len(sys.argv) > 2 else 50
+    L = scene(name)
+    initial = digest(L.populations())
+    L.step(steps)
+    out = {
+        "scene": name,
+        "steps": L.steps,
+        "concurrency": kokkos_info()["concurrency"],
+        "execution_space": kokkos_info()["execution_space"],
+        "variant": [L.variant.forcing, L.variant.les, L.variant.walls],
+        "initial_sha256": initial,
+        "sha256": digest(L.populations()),
+        "velocity_sha256": digest(L.velocity()),
+        "eddy_sha256": digest(L.eddy_viscosity()) if L.variant.les else None,
+        "max_speed": float(np.sqrt((L.velocity() ** 2).sum(axis=0)).max()),
+        "finite": bool(np.isfinite(L.populations()).all()),
+    }
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

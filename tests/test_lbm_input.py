@@ -1,0 +1,270 @@
+"""Input validation of the fluid: every refused setting raises ValueError
+(std::invalid_argument) whose message names the parameter and its limit."""
+import math
+
+import numpy as np
+import pytest
+
+from rockscour import Fluid, _core
+
+BAD_POSITIVE = [math.nan, math.inf, -math.inf, -1.0, 0.0]
+GOOD = dict(dx=1e-3, nu=1e-6, rho=1000.0, dt=1e-4)
+
+
+def refused(call, *words):
+    """Run call, expect ValueError whose message contains every word."""
+    with pytest.raises(ValueError) as info:
+        call()
+    message = str(info.value)
+    print("refused:", message)
+    for w in words:
+        assert w in message, f"{w!r} missing from message {message!r}"
+    return message
+
+
+# -- lattice_units ---------------------------------------------------------
+
+@pytest.mark.parametrize("name,unit", [("dx", "m"), ("nu", "m^2/s"), ("rho", "kg/m^3"),
+                                       ("dt", "s")])
+@pytest.mark.parametrize("value", BAD_POSITIVE)
+def test_lattice_units_refuses_non_positive_or_non_finite(name, unit, value):
+    args = dict(GOOD, **{name: value})
+    refused(lambda: _core.lattice_units(**args), f"{name} = ", unit, "finite and > 0")
+
+
+@pytest.mark.parametrize("value", BAD_POSITIVE)
+def test_lattice_units_refuses_bad_velocity_pair(value):
+    base = dict(dx=1e-3, nu=1e-6, rho=1000.0)
+    refused(lambda: _core.lattice_units(**base, u_lattice=value, u_ref=1.0), "u_lattice",
+            "finite and > 0")
+    refused(lambda: _core.lattice_units(**base, u_lattice=0.05, u_ref=value), "u_ref",
+            "finite and > 0")
+
+
+def test_lattice_units_tau_too_small():
+    # nu dt/dx^2 = 1e-14: tau = 0.5 + 3e-14 is (numerically) the inviscid limit.
+    msg = refused(lambda: _core.lattice_units(dx=1e-2, nu=1e-6, rho=1000.0, dt=1e-12),
+                  "tau", "> 0.5")
+    assert "dt" in msg  # says what to change
+
+
+def test_lattice_units_dt_xor_velocity_pair():
+    base = dict(dx=1e-3, nu=1e-6, rho=1000.0)
+    refused(lambda: _core.lattice_units(**base, dt=1e-4, u_lattice=0.05, u_ref=1.0),
+            "dt", "u_lattice", "u_ref")
+    refused(lambda: _core.lattice_units(**base, dt=1e-4, u_lattice=0.05), "dt", "u_lattice")
+    refused(lambda: _core.lattice_units(**base), "dt", "u_lattice", "u_ref")
+    refused(lambda: _core.lattice_units(**base, u_lattice=0.05), "u_lattice", "u_ref")
+    refused(lambda: _core.lattice_units(**base, u_ref=1.0), "u_lattice", "u_ref")
+
+
+def test_lattice_units_mach_limit():
+    base = dict(dx=1e-3, nu=1e-6, rho=1000.0, u_ref=1.0)
+    # u_lattice 0.06 -> Ma = 0.1039 > 0.1
+    msg = refused(lambda: _core.lattice_units(**base, u_lattice=0.06), "Mach", "max_mach = 0.1")
+    assert "0.1039" in msg
+    ok = _core.lattice_units(**base, u_lattice=0.057)  # Ma = 0.0987
+    print("accepted Mach", ok.mach)
+    assert ok.mach == pytest.approx(0.057 * math.sqrt(3), rel=1e-14)
+    raised = _core.lattice_units(**base, u_lattice=0.2, max_mach=0.4)  # Ma = 0.346
+    assert raised.mach == pytest.approx(0.2 * math.sqrt(3), rel=1e-14)
+    refused(lambda: _core.lattice_units(**base, u_lattice=0.25, max_mach=0.4), "max_mach = 0.4")
+
+
+@pytest.mark.parametrize("max_mach", [0.41, 1.0, 0.0, -0.1, math.nan, math.inf])
+def test_max_mach_range(max_mach):
+    refused(lambda: _core.lattice_units(**GOOD, max_mach=max_mach), "max_mach", "0.4")
+    s = _core.FluidSettings()
+    s.shape = [2, 2, 2]
+    s.max_mach = max_mach
+    refused(lambda: _core.FluidLattice(s), "max_mach", "0.4")
+    refused(lambda: Fluid((2, 2, 2), **GOOD, max_mach=max_mach), "max_mach", "0.4")
+
+
+def test_lattice_units_values():
+    dx, nu, rho, dt = 2e-3, 1.3e-6, 998.0, 7e-4
+    u = _core.lattice_units(dx=dx, nu=nu, rho=rho, dt=dt)
+    nu_lattice = nu * dt / (dx * dx)
+    print("tau", u.tau, "nu_lattice", u.nu_lattice)
+    assert u.nu_lattice == nu_lattice
+    assert u.tau == 3.0 * nu_lattice + 0.5
+    assert u.tau == pytest.approx(3 * nu * dt / dx ** 2 + 0.5, rel=1e-15)
+    assert (u.dx, u.dt, u.rho, u.mach) == (dx, dt, rho, 0.0)
+    assert u.velocity == pytest.approx(dx / dt, rel=1e-15)
+    assert u.acceleration == pytest.approx(dx / dt ** 2, rel=1e-15)
+    assert u.pressure == pytest.approx(rho * (dx / dt) ** 2, rel=1e-15)
+    assert u.viscosity == pytest.approx(dx * dx / dt, rel=1e-15)
+    assert u.force == pytest.approx(rho * (dx / dt) ** 2 * dx * dx, rel=1e-15)
+    # viscosity round trip: nu_lattice in lattice units is nu
+    assert u.nu_lattice * u.viscosity == pytest.approx(nu, rel=1e-15)
+
+    v = _core.lattice_units(dx=dx, nu=nu, rho=rho, u_lattice=0.05, u_ref=0.5)
+    print("dt from velocity", v.dt, "Mach", v.mach, "tau", v.tau)
+    assert v.dt == 0.05 * dx / 0.5
+    assert v.tau == 3.0 * (nu * v.dt / (dx * dx)) + 0.5
+    assert v.mach == pytest.approx(0.05 * math.sqrt(3), rel=1e-14)
+    assert 0.5 * 1 / v.velocity == pytest.approx(0.05, rel=1e-14)
+
+    f = Fluid((3, 3, 3), dx=dx, nu=nu, rho=rho, dt=dt)
+    assert f.tau == u.tau and f.lattice.settings.tau == u.tau
+
+
+# -- FluidSettings / FluidLattice -----------------------------------------
+
+@pytest.mark.parametrize("tau", [0.5, 0.49, 0.0, -1.0, math.nan, math.inf])
+def test_settings_tau(tau, make_settings):
+    s = make_settings((4, 4, 4), tau=tau)
+    refused(lambda: _core.FluidLattice(s), "tau", "> 0.5")
+
+
+def test_settings_tau_just_above_half_accepted(make_lattice):
+    L = make_lattice((2, 2, 2), tau=0.5 + 1e-9)
+    print("accepted tau", L.settings.tau)
+    assert L.settings.tau > 0.5
+
+
+def test_settings_shape(make_settings):
+    for shape in ([0, 4, 4], [4, -1, 4], [4, 4, 0]):
+        s = make_settings(shape)
+        refused(lambda: _core.FluidLattice(s), "shape", "at least 1")
+
+
+@pytest.mark.parametrize("kind,face", [("moving_wall", "z+"), ("velocity_inlet", "x-")])
+def test_wall_velocity_mach(kind, face, make_settings):
+    # |u| sqrt(3) = 0.1039 > max_mach 0.1, along a diagonal
+    u = 0.06 / math.sqrt(2)
+    faces = {face: (kind, (u, u, 0.0))}
+    faces["z-" if face == "z+" else "x+"] = "no_slip" if face == "z+" else "pressure_outlet"
+    s = make_settings((4, 4, 4), faces=faces)
+    msg = refused(lambda: _core.FluidLattice(s), f"face {face}", "Mach", "max_mach = 0.1")
+    assert "0.1039" in msg
+    # just below the limit, and the same velocity with max_mach raised, are accepted
+    make_ok = dict(faces)
+    make_ok[face] = (kind, (0.057 / math.sqrt(2), 0.057 / math.sqrt(2), 0.0))
+    _core.FluidLattice(make_settings((4, 4, 4), faces=make_ok))
+    _core.FluidLattice(make_settings((4, 4, 4), faces=faces, max_mach=0.2))
+
+
+def test_wall_velocity_mach_via_fluid():
+    # dx/dt = 1 m/s per lattice velocity: 0.07 m/s -> Ma 0.121
+    refused(lambda: Fluid((4, 4, 4), dx=1e-2, nu=1e-3, dt=1e-2,
+                          boundaries={"z-": "no_slip", "z+": ("moving_wall", (0.07, 0, 0))}),
+            "face z+", "max_mach = 0.1")
+
+
+def test_wall_velocity_finite(make_settings):
+    s = make_settings((4, 4, 4), faces={"z-": "no_slip", "z+": ("moving_wall", (math.nan, 0, 0))})
+    refused(lambda: _core.FluidLattice(s), "velocity", "z+", "finite")
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_periodic_faces_come_in_pairs(axis, make_settings):
+    lo, hi = "xyz"[axis] + "-", "xyz"[axis] + "+"
+    s = make_settings((4, 4, 4), faces={hi: "no_slip"})  # lo stays periodic
+    refused(lambda: _core.FluidLattice(s), f"face {lo} is periodic", f"{hi} is not", "pairs")
+    s = make_settings((4, 4, 4), faces={lo: "free_slip"})
+    refused(lambda: _core.FluidLattice(s), f"face {hi} is periodic", f"{lo} is not", "pairs")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={lo: "no_slip"}), "periodic", "pairs")
+
+
+def test_set_face_refusal_leaves_lattice_unchanged(make_lattice):
+    rng = np.random.default_rng(5)
+    u0 = 0.01 * rng.standard_normal((3, 4, 4, 4))
+    L, ref = make_lattice((4, 4, 4)), make_lattice((4, 4, 4))
+    L.initialise(np.ones((4, 4, 4)), u0)
+    ref.initialise(np.ones((4, 4, 4)), u0)
+    refused(lambda: L.set_face(1, _core.FaceRule(_core.FaceType.no_slip)), "x-", "x+", "pairs")
+    assert L.settings.face(1).type == _core.FaceType.periodic
+    assert L.variant.walls is False
+    L.step(3)
+    ref.step(3)
+    assert np.array_equal(L.populations(), ref.populations())  # still the periodic box
+    refused(lambda: L.set_face(6, _core.FaceRule()), "face index", "0..5")
+
+
+@pytest.mark.parametrize("g", [(math.nan, 0, 0), (0, math.inf, 0), (0, 0, -math.inf)])
+def test_gravity_finite(g, make_settings, make_lattice):
+    s = make_settings((4, 4, 4), gravity=g)
+    refused(lambda: _core.FluidLattice(s), "gravity", "finite")
+    L = make_lattice((4, 4, 4))
+    refused(lambda: L.set_gravity(list(g)), "gravity", "finite")
+    assert L.variant.forcing is False
+    refused(lambda: Fluid((4, 4, 4), **GOOD, gravity=g), "gravity", "finite")
+
+
+def test_c_wale(make_settings):
+    for c in (-0.1, math.nan):
+        s = make_settings((4, 4, 4), les=True, c_wale=c)
+        refused(lambda: _core.FluidLattice(s), "c_wale", ">= 0")
+
+
+# -- Fluid (SI wrapper) -----------------------------------------------------
+
+def test_fluid_unknown_face_and_rule():
+    refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={"w+": "no_slip"}),
+            "unknown face 'w+'", "x-")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={"z-": "sticky", "z+": "no_slip"}),
+            "face z-", "unknown rule 'sticky'", "no_slip")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={"z-": "no_slip", "z+": "moving_wall"}),
+            "z+", "moving_wall", "velocity")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={"z-": ("no_slip", 1.0), "z+": "no_slip"}),
+            "z-", "no_slip takes no value")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, collision="lbgk"), "collision", "'mrt'", "'bgk'")
+    refused(lambda: Fluid((4, 0, 4), **GOOD), "shape")
+
+
+# -- initial state ------------------------------------------------------------
+
+def test_initial_array_sizes(make_lattice):
+    nx, ny, nz = 5, 4, 3
+    n = nx * ny * nz
+    L = make_lattice((nx, ny, nz))
+    rho, u = np.ones((nz, ny, nx)), np.zeros((3, nz, ny, nx))
+    refused(lambda: L.initialise(np.ones((nz, ny, nx + 1)), u), "rho", f"{n + nz * ny}", f"{n}")
+    refused(lambda: L.initialise(rho, np.zeros((2, nz, ny, nx))), "velocity", f"{2 * n}",
+            f"{3 * n}")
+    refused(lambda: L.set_populations(np.ones((26, n))), "populations", f"{27 * n}")
+    refused(lambda: L.set_solid(np.zeros((nz, ny, nx + 1))), "solid", "one value per cell")
+    L.initialise(rho, u)  # the right sizes are accepted
+
+
+def test_initial_non_finite_and_fast_values(make_lattice):
+    nx, ny, nz = 5, 4, 3
+    L = make_lattice((nx, ny, nz))
+    rng = np.random.default_rng(3)
+    rho0 = 1 + 0.01 * rng.standard_normal((nz, ny, nx))
+    u0 = 0.01 * rng.standard_normal((3, nz, ny, nx))
+    L.initialise(rho0, u0)
+    before = L.populations()
+    i, j, k = 3, 2, 1
+    cell = i + nx * (j + ny * k)
+    for bad in (math.nan, math.inf):
+        u = u0.copy()
+        u[1, k, j, i] = bad
+        refused(lambda: L.initialise(rho0, u), "initial velocity", "finite", f"(cell {cell})")
+    for bad in (math.nan, 0.0, -1.0):
+        r = rho0.copy()
+        r[k, j, i] = bad
+        refused(lambda: L.initialise(r, u0), "initial density", "finite and > 0", f"(cell {cell})")
+    u = u0.copy()
+    u[:, k, j, i] = (0.05, 0.03, 0.0)  # Ma = 0.101
+    refused(lambda: L.initialise(rho0, u), f"cell {cell}", "Mach", "max_mach = 0.1")
+    refused(lambda: L.initialise_uniform(1.0, (0.0, 0.0, 0.06)), "Mach", "max_mach")
+    # nothing of the refused states reached the lattice
+    assert np.array_equal(L.populations(), before)
+    refused(lambda: Fluid((nx, ny, nz), **GOOD).initialise(
+        velocity=np.full((3, nz, ny, nx), math.nan)), "initial velocity", "finite")
+
+
+def test_set_populations_refuses_non_finite(make_lattice):
+    L = make_lattice((4, 3, 2))
+    rng = np.random.default_rng(0)
+    L.initialise(np.ones((2, 3, 4)), 0.01 * rng.standard_normal((3, 2, 3, 4)))
+    L.step(3)
+    saved = L.populations()
+    for bad in (math.nan, math.inf, -math.inf):
+        f = saved.copy()
+        f[7, 5] = bad
+        refused(lambda: L.set_populations(f, 3), "populations", "finite")
+    assert np.array_equal(L.populations(), saved)
+    assert L.steps == 3

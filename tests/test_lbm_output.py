@@ -1,0 +1,163 @@
+"""ParaView output of the fluid: .vti image files of a .pvd time series."""
+import base64
+import os
+import xml.etree.ElementTree as ET
+import zlib
+
+import numpy as np
+import pytest
+
+from rockscour import Fluid
+
+SHAPE = (6, 5, 4)
+DX, DT = 0.01, 10.0          # nu = 1e-6: tau = 0.8; 1 lattice velocity = 1e-3 m/s
+ORIGIN = (1.0, -2.0, 0.5)
+
+
+def make_fluid(les):
+    f = Fluid(SHAPE, dx=DX, dt=DT, les=les, gravity=(2e-8, 0.0, -1e-8), origin=ORIGIN,
+              boundaries={"z-": "no_slip", "z+": ("moving_wall", (4e-5, 1e-5, 0.0))})
+    nx, ny, nz = SHAPE
+    rng = np.random.default_rng(7)
+    f.initialise(velocity=1e-5 * rng.uniform(-1, 1, (3, nz, ny, nx)))
+    return f
+
+
+def read_pvd(path):
+    root = ET.parse(path).getroot()
+    assert root.get("type") == "Collection"
+    return [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
+
+
+def _decode_block(text, header_type):
+    """One appended, base64-encoded, zlib-compressed VTK data array."""
+    word = np.dtype("<u4" if header_type == "UInt32" else "<u8")
+    lead = base64.b64decode(text[:4 * ((word.itemsize + 2) // 3)])  # the block count
+    first = np.frombuffer(lead[:word.itemsize], word)
+    blocks = int(first[0])
+    header_bytes = word.itemsize * (3 + blocks)
+    header_chars = 4 * ((header_bytes + 2) // 3)
+    header = np.frombuffer(base64.b64decode(text[:header_chars])[:header_bytes], word)
+    sizes = header[3:]
+    raw = base64.b64decode(text[header_chars:])
+    out, pos = [], 0
+    for size in sizes:
+        out.append(zlib.decompress(raw[pos:pos + int(size)]))
+        pos += int(size)
+    return b"".join(out)
+
+
+def read_vti(path):
+    """Parse a .vti written in appended base64 mode: geometry and arrays."""
+    root = ET.parse(path).getroot()
+    assert root.get("type") == "ImageData"
+    image = root.find("ImageData")
+    appended = root.find("AppendedData")
+    assert appended.get("encoding") == "base64"
+    data = appended.text.strip()
+    assert data.startswith("_")
+    data = data[1:]
+    arrays = image.find("Piece").find("PointData").findall("DataArray")
+    offsets = [int(a.get("offset")) for a in arrays] + [len(data)]
+    fields = {}
+    for a, start, end in zip(arrays, offsets[:-1], offsets[1:]):
+        assert a.get("type") == "Float64" and a.get("format") == "appended"
+        values = np.frombuffer(_decode_block(data[start:end], root.get("header_type")), "<f8")
+        fields[a.get("Name")] = (int(a.get("NumberOfComponents", "1")), values)
+    geometry = {k: [float(v) for v in image.get(k).split()]
+                for k in ("WholeExtent", "Origin", "Spacing")}
+    return geometry, fields
+
+
+def as_vtk(field, components):
+    """Fluid array (3, nz, ny, nx) or (nz, ny, nx) in VTK point order."""
+    if components == 1:
+        return field.ravel()
+    return field.reshape(components, -1).T.ravel()
+
+
+@pytest.mark.parametrize("les", [False, True])
+def test_vtk_series(tmp_path, les):
+    f = make_fluid(les)
+    f.run(7, vtk_dir=tmp_path, vtk_every=3)          # writes steps 0, 3, 6, 7
+    f.run(2, vtk_dir=tmp_path, vtk_every=3)          # continues the series: 9
+    expected_steps = [0, 3, 6, 7, 9]
+    vti = sorted(p for p in os.listdir(tmp_path) if p.endswith(".vti"))
+    print("files", sorted(os.listdir(tmp_path)))
+    assert len(vti) == len(expected_steps)
+    assert sorted(os.listdir(tmp_path)) == sorted(vti + ["fluid.pvd"])
+    series = read_pvd(tmp_path / "fluid.pvd")
+    print("pvd", series)
+    assert [name for _, name in series] == [f"fluid_{s}.vti" for s in expected_steps]
+    times = [t for t, _ in series]
+    assert times == pytest.approx([s * DT for s in expected_steps], rel=1e-15)
+    assert all(b > a for a, b in zip(times, times[1:]))
+    assert f.time == pytest.approx(9 * DT)
+
+    nx, ny, nz = SHAPE
+    names = {"velocity", "pressure", "density"} | ({"eddy_viscosity"} if les else set())
+    for step, (_, name) in zip(expected_steps, series):
+        geometry, fields = read_vti(tmp_path / name)
+        assert geometry["WholeExtent"] == [0, nx - 1, 0, ny - 1, 0, nz - 1]
+        assert geometry["Spacing"] == pytest.approx([DX] * 3, rel=1e-12)
+        assert geometry["Origin"] == pytest.approx([o + DX / 2 for o in ORIGIN], rel=1e-12)
+        assert set(fields) == names
+        assert fields["velocity"][0] == 3
+        assert all(fields[k][0] == 1 for k in names - {"velocity"})
+        # content: the state of an identical fluid after `step` steps
+        ref = make_fluid(les)
+        ref.run(step)
+        expect = {"velocity": ref.velocity(), "pressure": ref.pressure(),
+                  "density": ref.density()}
+        if les:
+            expect["eddy_viscosity"] = ref.eddy_viscosity()
+        for key, value in expect.items():
+            components, data = fields[key]
+            assert data.size == components * nx * ny * nz
+            np.testing.assert_allclose(data, as_vtk(value, components), rtol=1e-13,
+                                       atol=1e-13 * np.abs(value).max())
+        if step == expected_steps[-1]:
+            speed = np.abs(fields["velocity"][1]).max()
+            print("last file: max |u|", speed, "m/s, max |p|",
+                  np.abs(fields["pressure"][1]).max(), "Pa",
+                  "max nu_t" if les else "", fields["eddy_viscosity"][1].max() if les else "")
+            assert speed > 1e-6  # the wall drives a flow: the comparison is not of zeros
+            if les:
+                assert fields["eddy_viscosity"][1].max() > 0
+
+
+def test_vtk_read_back_with_vtk(tmp_path):
+    vtk = pytest.importorskip("vtk")
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    f = make_fluid(True)
+    f.run(5, vtk_dir=tmp_path, vtk_every=5, basename="scene")
+    assert os.path.exists(tmp_path / "scene.pvd")
+    reader = vtk.vtkXMLImageDataReader()
+    reader.SetFileName(str(tmp_path / "scene_5.vti"))
+    reader.Update()
+    image = reader.GetOutput()
+    nx, ny, nz = SHAPE
+    assert image.GetDimensions() == SHAPE
+    assert image.GetSpacing() == pytest.approx((DX, DX, DX))
+    assert image.GetOrigin() == pytest.approx(tuple(o + DX / 2 for o in ORIGIN))
+    point_data = image.GetPointData()
+    u = vtk_to_numpy(point_data.GetArray("velocity"))
+    assert u.shape == (nx * ny * nz, 3)
+    u = u.T.reshape(3, nz, ny, nx)
+    print("vtk read back: max |u| file", np.abs(u).max(), "fluid", np.abs(f.velocity()).max())
+    np.testing.assert_array_equal(u, f.velocity())
+    nu_t = vtk_to_numpy(point_data.GetArray("eddy_viscosity")).reshape(nz, ny, nx)
+    np.testing.assert_array_equal(nu_t, f.eddy_viscosity())
+    p = vtk_to_numpy(point_data.GetArray("pressure")).reshape(nz, ny, nx)
+    np.testing.assert_allclose(p, f.pressure(), rtol=1e-13, atol=1e-13 * np.abs(p).max())
+
+
+def test_no_output_without_vtk_dir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    f = make_fluid(False)
+    f.run(4)
+    f.run(3, vtk_dir=tmp_path / "never", vtk_every=0)
+    print("steps", f.lattice.steps, "cwd listing", os.listdir(tmp_path))
+    assert f.lattice.steps == 7
+    assert os.listdir(tmp_path) == []
