@@ -348,7 +348,8 @@ def variant_str(v):
 
 def add_common_args(parser, threads_default=None):
     parser.add_argument("--quick", action="store_true", help="small sizes for a smoke run (< 1 min)")
-    parser.add_argument("--out", default=None, help="output stem (default bench/results/<name>)")
+    parser.add_argument("--out", default=None,
+                        help="output stem (default bench/results/<name>, or <name>_quick with --quick)")
     if threads_default is not False:
         parser.add_argument("--threads", type=int, default=threads_default,
                             help="OMP_NUM_THREADS for the run (re-executes in a fresh process); "
@@ -362,7 +363,8 @@ def argparse_suppress():
     return argparse.SUPPRESS
 
 
-def out_paths(name, out):
-    """(json path, png path) for --out stem or bench/results/<name>."""
-    stem = Path(out) if out else RESULTS / name
+def out_paths(name, out, quick=False):
+    """(json path, png path) for --out stem, else bench/results/<name> (<name>_quick with
+    --quick, so that smoke runs do not overwrite full-size results)."""
+    stem = Path(out) if out else RESULTS / (f"{name}_quick" if quick else name)
     return stem.with_suffix(".json"), stem.with_suffix(".png")

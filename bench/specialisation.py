@@ -91,7 +91,7 @@ def main():
     a = parse_args()
     C.ensure_threads(a.threads)
     core = C.core()
-    json_path, png_path = C.out_paths(NAME, a.out)
+    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
     threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     cases = [c for c in CASES if not (a.no_channel and c[1] == "channel")]
     cells = a.n ** 3

@@ -169,7 +169,7 @@ def main():
     C.ensure_threads(a.threads)
     core = C.core()
     cases = C.lbm_cases()
-    json_path, png_path = C.out_paths(NAME, a.out)
+    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
     threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     probe = Probe(a, core, cases)
     print(f"stability_map: TGV {a.n}^3, U = {a.amplitude}, L = n/(2 pi) = {probe.L:.3f}, "

@@ -171,7 +171,7 @@ def main():
     if a.worker_json:
         C.write_worker_json(a.worker_json, worker(a))
         return
-    json_path, png_path = C.out_paths(NAME, a.out)
+    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
     peer = a.peer if a.peer is not None else C.PEER_PYTHON.exists()
     if peer and not C.PEER_PYTHON.exists():
         sys.exit(f"--peer: {C.PEER_PYTHON} missing; run: bash scripts/bench_env.sh")
@@ -206,9 +206,12 @@ def main():
         print(f"{w['threads']} thread(s): copy bandwidth {w['bandwidth_Bps'] / 1e9:.2f} GB/s "
               f"(runs {', '.join(f'{b / 1e9:.2f}' for b in w['bandwidth_runs_Bps'])}) -> roofline "
               f"{w['roofline_mlups']:.2f} MLUPS at {w['bytes_per_cell']} B/cell")
-    if l3 and lattice_bytes < 2 * l3:
-        print(f"NOTE: the populations ({lattice_bytes / 1e6:.0f} MB) are not >> L3 ({l3 / 1e6:.0f} MB): "
-              f"cache effects, the roofline fraction is not a DRAM roofline test")
+    if l3 and lattice_bytes < l3:
+        print(f"NOTE: the populations ({lattice_bytes / 1e6:.0f} MB) fit in L3 ({l3 / 1e6:.0f} MB): "
+              f"cache numbers, the roofline fraction is not a DRAM roofline test")
+    elif l3 and lattice_bytes < 2 * l3:
+        print(f"NOTE: the populations ({lattice_bytes / 1e6:.0f} MB) are only {lattice_bytes / l3:.1f}x "
+              f"the L3 ({l3 / 1e6:.0f} MB, as reported by the (virtual) CPU)")
     C.print_table(rows, [
         ("scene", "scene", ""), ("variant", "variant", ""), ("threads", "thr", "d"),
         ("kernel", "kernel(forcing/les/walls)", ""), ("steps", "steps", "d"), ("seconds", "time_s", ".2f"),

@@ -61,7 +61,7 @@ def main():
     a = parse_args()
     C.ensure_threads(a.threads)
     cases = C.lbm_cases()
-    json_path, png_path = C.out_paths(NAME, a.out)
+    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
     threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     print(f"time_vs_error: {threads} thread(s), cases {a.cases}, collisions {a.collisions}", flush=True)
     rows, orders = [], []
