@@ -214,7 +214,25 @@ def machine_info(with_core=True):
     }
     if with_core:
         info["kokkos"] = dict(core().kokkos_info())
+    info["core_module"] = core_module_info()
     return info
+
+
+def core_module_info():
+    """Path, size and mtime of the compiled module file (identifies the build that was
+    timed: a rebuild while a benchmark runs shows up as different values per worker)."""
+    import glob
+    files = sorted(glob.glob(str(REPO / "plugin" / "rockscour" / "_core*.so")))
+    if "rockscour._core" in sys.modules:
+        files = [getattr(sys.modules["rockscour._core"], "__file__", files[0] if files else "")]
+    if not files:
+        return None
+    try:
+        st = os.stat(files[0])
+    except OSError:
+        return {"path": files[0]}
+    return {"path": _rel(files[0]), "bytes": st.st_size,
+            "mtime": datetime.datetime.fromtimestamp(st.st_mtime).isoformat(timespec="seconds")}
 
 
 # --------------------------------------------------------------------------- timing

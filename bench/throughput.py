@@ -30,6 +30,7 @@ counts, one after the other (never concurrently), and ours/lbmpy ratios are prin
     /usr/bin/python3 bench/throughput.py --quick    # 48^3 smoke run (fits in cache: not a roofline test)
 """
 import argparse
+import json
 import math
 import os
 import sys
@@ -135,7 +136,7 @@ def worker(a):
             del lat, u
     bw1 = core.copy_bandwidth(array_bytes=a.bw_bytes, repeats=10)
     bw = max(bw0, bw1)
-    return {"threads": threads, "kokkos": info, "bandwidth_Bps": bw, "bandwidth_runs_Bps": [bw0, bw1],
+    return {"threads": threads, "kokkos": info, "core_module": C.core_module_info(), "bandwidth_Bps": bw, "bandwidth_runs_Bps": [bw0, bw1],
             "bytes_per_cell": bytes_per_cell, "roofline_mlups": bw / bytes_per_cell / 1e6, "rows": rows}
 
 
@@ -193,6 +194,10 @@ def main():
                 print(f"[{t} thr] lbmpy peer FAILED: {err}", flush=True)
 
     rows = [r for w in workers for r in w["rows"]]
+    builds = {json.dumps(w.get("core_module"), sort_keys=True) for w in workers}
+    if len(builds) > 1:
+        print("WARNING: the compiled module changed between thread counts (rebuilt during the run): "
+              + "; ".join(sorted(builds)), flush=True)
     roof = {w["threads"]: w["roofline_mlups"] for w in workers}
     base = {(r["scene"], r["variant"]): r["mlups"] for r in rows if r["threads"] == min(a.threads_list)}
     for r in rows:

@@ -36,6 +36,13 @@ if(ROCKSCOUR_NATIVE)
   if(ROCKSCOUR_HAVE_MARCH_NATIVE)
     set(ROCKSCOUR_ARCH_FLAGS "-march=native")
     add_compile_options(-march=native)
+    # The LBM kernel's cell packs are 64 bytes: let GCC use whole AVX-512
+    # registers where the CPU has them (measured faster than 256-bit halves).
+    check_cxx_compiler_flag("-mprefer-vector-width=512" ROCKSCOUR_HAVE_PREFER_512)
+    if(ROCKSCOUR_HAVE_PREFER_512)
+      add_compile_options(-mprefer-vector-width=512)
+      string(APPEND ROCKSCOUR_ARCH_FLAGS " -mprefer-vector-width=512")
+    endif()
   else()
     message(WARNING "rockscour: ROCKSCOUR_NATIVE=ON but the compiler rejects -march=native; ignoring")
   endif()

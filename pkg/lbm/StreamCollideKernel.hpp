@@ -135,7 +135,8 @@ struct StreamCollideKernel {
     les.eddyViscosity(cell) = nuT;
   }
 
-  // Cells per Pack: one 64-byte vector register (AVX-512) or two of AVX2.
+  // Cells per Pack: one 64-byte vector register (AVX-512) or two of AVX2;
+  // 32- and 128-byte packs measured slower on the development machine.
   static constexpr int lanes = 64 / int(sizeof(Real));
   using Lanes = Pack<Real, lanes>;
 
@@ -168,8 +169,12 @@ struct StreamCollideKernel {
       zHi = sh.index(0, y, hi);
     }
     bool diverged = false;
-    int x = 1;
-    for (; x + lanes <= nx - 1; x += lanes) {
+    // Packs start at 1, 1 + lanes, ...; the last one is shifted back to end
+    // at nx - 2, recomputing a few cells (same inputs, same result) rather
+    // than leaving them to the slower cell-by-cell path.
+    const int last = nx - 1 - lanes;
+    for (int start = 1; last >= 1 && start <= last + lanes - 1; start += lanes) {
+      const int x = start < last ? start : last;
       Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
@@ -189,7 +194,8 @@ struct StreamCollideKernel {
         nuT.store(&les.eddyViscosity(here + x));
       }
     }
-    for (; x < nx - 1; ++x) updateCell(x, y, z);
+    if (last < 1)  // line shorter than a pack
+      for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);
     updateCell(0, y, z);
     updateCell(nx - 1, y, z);
     // Rare path: redo the line cell by cell to flag the exact cell.
