@@ -71,6 +71,16 @@ def test_lattice_units_mach_limit():
     refused(lambda: _core.lattice_units(**base, u_lattice=0.25, max_mach=0.4), "max_mach = 0.4")
 
 
+def test_mach_checked_when_dt_is_given_with_u_ref():
+    # dx = 1 mm, dt = 1e-4 s: 1 m/s is 0.1 lattice units, Ma = 0.173
+    base = dict(dx=1e-3, nu=1e-6, rho=1000.0, dt=1e-4)
+    refused(lambda: _core.lattice_units(**base, u_ref=1.0), "Mach", "max_mach = 0.1")
+    ok = _core.lattice_units(**base, u_ref=0.5)
+    print("Mach with dt and u_ref", ok.mach)
+    assert ok.mach == pytest.approx(0.05 * math.sqrt(3), rel=1e-14)
+    assert _core.lattice_units(**base).mach == 0.0  # not checkable without u_ref
+
+
 @pytest.mark.parametrize("max_mach", [0.41, 1.0, 0.0, -0.1, math.nan, math.inf])
 def test_max_mach_range(max_mach):
     refused(lambda: _core.lattice_units(**GOOD, max_mach=max_mach), "max_mach", "0.4")

@@ -21,29 +21,28 @@ LatticeUnits makeLatticeUnits(const PhysicalFluid& p) {
   requirePositive(p.nu, "nu", "m^2/s");
   requirePositive(p.rho, "rho", "kg/m^3");
   if (!(std::isfinite(p.maxMach) && p.maxMach > 0 && p.maxMach <= 0.4))
-    throw std::invalid_argument("max_mach must lie in (0, 0.4]");
+    throw std::invalid_argument("max_mach = " + std::to_string(p.maxMach) + " must lie in (0, 0.4]");
   LatticeUnits u;
   u.dx = p.dx;
   u.rho = p.rho;
-  const bool byVelocity = p.uLattice.has_value() || p.uReference.has_value();
-  if (p.dt.has_value() == byVelocity)
+  // dt may come with u_ref (then the Mach number is checked); u_lattice needs u_ref.
+  if (p.dt.has_value() == p.uLattice.has_value())
     throw std::invalid_argument(
         "give either dt, or u_lattice together with u_ref (the physical velocity it stands for)");
+  if (p.uReference) requirePositive(*p.uReference, "u_ref", "m/s");
   if (p.dt) {
     requirePositive(*p.dt, "dt", "s");
     u.dt = *p.dt;
-    if (p.uReference) requirePositive(*p.uReference, "u_ref", "m/s");
   } else {
-    if (!p.uLattice || !p.uReference)
-      throw std::invalid_argument("u_lattice and u_ref must be given together");
+    if (!p.uReference) throw std::invalid_argument("u_lattice needs u_ref, the physical velocity it stands for");
     requirePositive(*p.uLattice, "u_lattice", "");
-    requirePositive(*p.uReference, "u_ref", "m/s");
     u.dt = *p.uLattice * p.dx / *p.uReference;
   }
   u.nuLattice = p.nu * u.dt / (p.dx * p.dx);
   u.tau = 3.0 * u.nuLattice + 0.5;
   if (!(u.tau > 0.5 + 1e-12)) {
     std::ostringstream m;
+    m.precision(12);
     m << "tau = 3 nu dt/dx^2 + 1/2 = " << u.tau
       << " is not allowed: tau must be > 0.5; raise dt or nu, or coarsen dx";
     throw std::invalid_argument(m.str());

@@ -18,7 +18,7 @@ struct PhysicalFluid {
   double dx = 0;                       // cell size [m]
   double nu = 1e-6;                    // kinematic viscosity [m^2/s]
   double rho = 1000;                   // density [kg/m^3]
-  std::optional<double> dt;            // time step [s], or
+  std::optional<double> dt;            // time step [s] (u_ref optional, for the Mach check), or
   std::optional<double> uLattice;      // lattice velocity standing for ...
   std::optional<double> uReference;    // ... this physical velocity [m/s]
   double maxMach = 0.1;                // accepted lattice Mach number of uReference [-]

@@ -95,10 +95,16 @@ struct PullStreaming {
       switch (r.type) {
         case FaceType::MovingWall:
         case FaceType::VelocityInlet: {
-          // Ladd's moving bounce-back with the reference density rho0 = 1.
+          // Ladd's moving bounce-back, with the cell's density so that the
+          // wall/inflow velocity (not momentum) is imposed when the density
+          // departs from 1 (e.g. the pressure drop of a long channel).
+          if (!haveOwnMoments) {
+            ownMoments(cell, rho, u);
+            haveOwnMoments = true;
+          }
           const Real cu = d3q27::cx(q) * r.velocity[0] + d3q27::cy(q) * r.velocity[1] +
                           d3q27::cz(q) * r.velocity[2];
-          f[q] = src(qbar, cell) + Real(6) * w * cu;
+          f[q] = src(qbar, cell) + Real(6) * w * rho * cu;
           break;
         }
         case FaceType::PressureOutlet: {
