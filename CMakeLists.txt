@@ -56,7 +56,8 @@ endif()
 # ---------------------------------------------------------------------------
 file(GLOB ROCKSCOUR_BINDING_SOURCES CONFIGURE_DEPENDS
   "${CMAKE_CURRENT_SOURCE_DIR}/plugin/binding/*.cpp")
-set(ROCKSCOUR_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/plugin/rockscour")
+set(ROCKSCOUR_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/plugin/rockscour" CACHE PATH
+  "Where the _core module is written (default: the package in plugin/)")
 
 if(ROCKSCOUR_BINDING_SOURCES)
   pybind11_add_module(_core ${ROCKSCOUR_BINDING_SOURCES})

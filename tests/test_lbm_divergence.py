@@ -102,10 +102,10 @@ def test_blow_up_is_caught_at_the_step_it_happens():
 def test_checkpoint_restores_the_run_exactly():
     L = unstable_lattice()
     L.step(20)
-    saved = L.populations()
+    saved = L.populations(zero_centred=True)  # the stored form round-trips bit-exactly
     L.step(10)
     restored = unstable_lattice()
-    restored.set_populations(saved, 20)
+    restored.set_populations(saved, 20, zero_centred=True)
     assert restored.steps == 20
     restored.step(10)
     print("restored steps", restored.steps)

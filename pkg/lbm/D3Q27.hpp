@@ -31,6 +31,12 @@ KOKKOS_INLINE_FUNCTION constexpr Real weight(int q) {
   return weight1d<Real>(cx(q)) * weight1d<Real>(cy(q)) * weight1d<Real>(cz(q));
 }
 
+// Storage convention: every population array holds g_q = f_q - w_q, the
+// deviation from the rest state at unit density. The stored numbers are
+// small, so single precision keeps the digits that carry the flow (as in
+// waLBerla and lbmpy); moments follow as rho = 1 + sum g, j = sum c g.
+// Bounce-back and specular rules read the same in g, since w_q = w_opposite(q).
+
 // Squared lattice speed of sound.
 template <class Real>
 KOKKOS_INLINE_FUNCTION constexpr Real cs2() {

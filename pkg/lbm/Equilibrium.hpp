@@ -17,19 +17,15 @@ KOKKOS_FORCEINLINE_FUNCTION T dotLattice(int q, const T& ax, const T& ay, const 
   return started ? sum : T(ScalarOfT<T>(0));
 }
 
-// From cu = c_q.u and u2 = |u|^2, which callers share between directions.
+// Populations are stored zero-centred, g = f - w (see D3Q27.hpp), so the
+// equilibrium is needed as feq - w: w (drho + rho (3 cu + 4.5 cu^2 - 1.5 u^2))
+// with drho = rho - 1, from cu = c_q.u and u2 = |u|^2 shared between directions.
 template <class T>
-KOKKOS_FORCEINLINE_FUNCTION T equilibriumFromProjection(int q, const T& rho, const T& cu,
-                                                        const T& u2) {
+KOKKOS_FORCEINLINE_FUNCTION T equilibriumDeviation(int q, const T& drho, const T& rho,
+                                                   const T& cu, const T& u2) {
   using Real = ScalarOfT<T>;
-  return (d3q27::weight<Real>(q) * rho) *
-         (Real(1) + Real(3) * cu + Real(4.5) * cu * cu - Real(1.5) * u2);
-}
-
-template <class T>
-KOKKOS_FORCEINLINE_FUNCTION T equilibrium(int q, const T& rho, const T& ux, const T& uy,
-                                          const T& uz, const T& u2) {
-  return equilibriumFromProjection(q, rho, dotLattice(q, ux, uy, uz), u2);
+  return d3q27::weight<Real>(q) *
+         (drho + rho * (Real(3) * cu + Real(4.5) * cu * cu - Real(1.5) * u2));
 }
 
 }  // namespace rockscour::lbm

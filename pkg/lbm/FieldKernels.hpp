@@ -10,7 +10,7 @@ namespace rockscour::lbm {
 
 // Post-collision populations of a state (rho, u) at rest relative to its
 // equilibrium: f* = feq + Fbar/2, the state a collision would leave, so that
-// the velocity read back, sum c f*/rho - g/2, is exactly u.
+// the velocity read back, sum c f*/rho - g/2, is exactly u. Stored zero-centred.
 template <class Real>
 struct InitialiseEquilibrium {
   PopulationView<Real> f;
@@ -23,7 +23,7 @@ struct InitialiseEquilibrium {
     const Real Fx = r * gravity[0], Fy = r * gravity[1], Fz = r * gravity[2];
     const Real uF = ux * Fx + uy * Fy + uz * Fz;
     for (int q = 0; q < d3q27::Q; ++q)
-      f(q, cell) = equilibrium(q, r, ux, uy, uz, u2) +
+      f(q, cell) = equilibriumDeviation(q, r - Real(1), r, dotLattice(q, ux, uy, uz), u2) +
                    Real(0.5) * guoSource(q, dotLattice(q, ux, uy, uz), uF, Fx, Fy, Fz);
   }
 };
@@ -42,7 +42,7 @@ struct MacroscopicFields {
       u(0, cell) = u(1, cell) = u(2, cell) = Real(0);
       return;
     }
-    Real r = 0, j[3] = {0, 0, 0};
+    Real r = 1, j[3] = {0, 0, 0};  // zero-centred storage: rho = 1 + sum g
     for (int q = 0; q < d3q27::Q; ++q) {
       r += f(q, cell);
       j[0] += d3q27::cx(q) * f(q, cell);
@@ -61,7 +61,9 @@ struct TotalMass {
   Kokkos::View<const std::uint8_t*, MemSpace> kinds;
   KOKKOS_INLINE_FUNCTION void operator()(const long long cell, double& sum) const {
     if (kinds.extent(0) && kinds(cell) == SolidCell) return;
-    for (int q = 0; q < d3q27::Q; ++q) sum += double(f(q, cell));
+    double deviation = 0;
+    for (int q = 0; q < d3q27::Q; ++q) deviation += double(f(q, cell));
+    sum += 1.0 + deviation;
   }
 };
 

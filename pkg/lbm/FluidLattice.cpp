@@ -143,7 +143,7 @@ void FluidLattice::forceVariant(KernelVariant v) {
   variantForced_ = true;
   if (v.les) {
     allocateVelocityFields();
-    setPopulations(populations(), steps_);  // fills the velocity fields
+    setPopulations(populations(true), steps_, true);  // fills the velocity fields
   }
 }
 
@@ -285,7 +285,7 @@ void FluidLattice::checkDivergence() {
   // The kernel flags the cell while pulling populations of the step that
   // just ran; the stored state is that step's result.
   auto fHost = toHost(fSrc_);
-  double rho = 0, j[3] = {0, 0, 0};
+  double rho = 1, j[3] = {0, 0, 0};  // zero-centred storage
   for (int q = 0; q < d3q27::Q; ++q) {
     rho += fHost(q, bad);
     for (int a = 0; a < 3; ++a) j[a] += d3q27::c(q, a) * fHost(q, bad);
@@ -321,16 +321,25 @@ std::vector<Real> FluidLattice::eddyViscosity() const {
   return std::vector<Real>(h.data(), h.data() + h.extent(0));
 }
 
-std::vector<Real> FluidLattice::populations() const {
+std::vector<Real> FluidLattice::populations(bool zeroCentred) const {
   auto h = toHost(fSrc_);
-  return std::vector<Real>(h.data(), h.data() + h.size());
+  std::vector<Real> f(h.data(), h.data() + h.size());
+  if (zeroCentred) return f;
+  const long long n = shape().cells();
+  for (int q = 0; q < d3q27::Q; ++q)
+    for (long long i = 0; i < n; ++i) f[q * n + i] += d3q27::weight<Real>(q);  // stored as f - w
+  return f;
 }
 
-void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount) {
+void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount,
+                                  bool zeroCentred) {
   require(f.size() == fSrc_.size(), "populations must have 27 values per cell");
   for (Real v : f) require(std::isfinite(double(v)), "populations must be finite");
   auto host = Kokkos::create_mirror_view(fSrc_);
-  std::copy(f.begin(), f.end(), host.data());
+  const long long n = shape().cells();
+  for (int q = 0; q < d3q27::Q; ++q)
+    for (long long i = 0; i < n; ++i)
+      host(q, i) = zeroCentred ? f[q * n + i] : f[q * n + i] - d3q27::weight<Real>(q);
   Kokkos::deep_copy(fSrc_, host);
   Kokkos::deep_copy(fDst_, fSrc_);
   if (velocityOld_.extent(0)) {

@@ -67,9 +67,10 @@ class FluidLattice {
   // Density (cells) and velocity (3 x cells) at the current time, on the host.
   void macroscopic(std::vector<Real>& rho, std::vector<Real>& velocity) const;
   std::vector<Real> eddyViscosity() const;  // empty unless LES is on
-  std::vector<Real> populations() const;    // (27 x cells), post-collision
-  // Restores populations saved by populations() (checkpoints, tests).
-  void setPopulations(const std::vector<Real>& f, long long stepCount);
+  // Post-collision populations (27 x cells): f, or with zeroCentred the
+  // stored g = f - w, which round-trips bit-exactly (checkpoints).
+  std::vector<Real> populations(bool zeroCentred = false) const;
+  void setPopulations(const std::vector<Real>& f, long long stepCount, bool zeroCentred = false);
   std::vector<std::uint8_t> cellKinds() const;
   double totalMass() const;
 

@@ -116,8 +116,9 @@ struct PullStreaming {
           }
           const Real cu = d3q27::cx(q) * u[0] + d3q27::cy(q) * u[1] + d3q27::cz(q) * u[2];
           const Real u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+          // In g = f - w: g_q = -g*_qbar + 2w[(rho_out - 1) + rho_out (4.5 cu^2 - 1.5 u^2)].
           f[q] = -src(qbar, cell) +
-                 Real(2) * w * r.density * (Real(1) + Real(4.5) * cu * cu - Real(1.5) * u2);
+                 Real(2) * w * ((r.density - Real(1)) + r.density * (Real(4.5) * cu * cu - Real(1.5) * u2));
           break;
         }
         case FaceType::FreeSlip: {
@@ -145,7 +146,7 @@ struct PullStreaming {
   // populations: collision keeps rho and adds F = rho g to the momentum, so
   // u = sum c f* / rho - g/2 is exact.
   KOKKOS_INLINE_FUNCTION void ownMoments(long long cell, Real& rho, Real u[3]) const {
-    rho = 0;
+    rho = 1;  // zero-centred storage: rho = 1 + sum g
     Real j[3] = {0, 0, 0};
     for (int q = 0; q < d3q27::Q; ++q) {
       const Real fq = src(q, cell);

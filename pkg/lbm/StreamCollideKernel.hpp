@@ -55,21 +55,22 @@ struct StreamCollideKernel {
     for (int x = x0; x < x1; ++x) updateCell(x, y, z);
   }
 
-  // Collision of gathered populations f into fOut; u and nuT are the
-  // velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
+  // Collision of gathered (zero-centred) populations f into fOut; u and nuT
+  // are the velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
   // line). Returns true if some cell's state has diverged.
   template <class T>
   KOKKOS_FORCEINLINE_FUNCTION bool collide(const T f[d3q27::Q], const T grad[3][3],
                                            T fOut[d3q27::Q], T u[3], T& nuT) const {
-    T rho = f[0], jx, jy, jz;
+    T drho = f[0], jx, jy, jz;
     bool sx = false, sy = false, sz = false;
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
-      if (q) rho += f[q];
+      if (q) drho += f[q];
       addSigned(jx, sx, d3q27::cx(q), f[q]);
       addSigned(jy, sy, d3q27::cy(q), f[q]);
       addSigned(jz, sz, d3q27::cz(q), f[q]);
     }
+    const T rho = Real(1) + drho;
     const Real* g = pull.gravity;
     const T inv = Real(1) / rho;
     const T ux = Forcing ? jx * inv + Real(0.5) * g[0] : jx * inv;
@@ -97,18 +98,19 @@ struct StreamCollideKernel {
     }
     // f* = f - K(f - feq + S/2) + S = feq + (I - K) h + S/2, h = f - feq + S/2:
     // only h stays live through the moment transforms, f is not needed again.
+    // (f - feq = g - (feq - w) in the zero-centred storage.)
     T h[d3q27::Q];
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
       const T cu = dotLattice(q, ux, uy, uz);
-      h[q] = f[q] - equilibriumFromProjection(q, rho, cu, u2);
+      h[q] = f[q] - equilibriumDeviation(q, drho, rho, cu, u2);
       if (Forcing) h[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
     }
     Collision::relax(h, omega, rates);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
       const T cu = dotLattice(q, ux, uy, uz);
-      fOut[q] = equilibriumFromProjection(q, rho, cu, u2) + h[q];
+      fOut[q] = equilibriumDeviation(q, drho, rho, cu, u2) + h[q];
       if (Forcing) fOut[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
     }
     return diverged;

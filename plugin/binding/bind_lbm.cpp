@@ -145,15 +145,17 @@ void bindLbm(py::module_& m) {
              auto v = f.eddyViscosity();
              if (v.empty()) throw std::runtime_error("eddy viscosity exists only with les=True");
              return gridArray(v, f.shape(), 1); })
-      .def("populations", [](const FluidLattice& f) {
-             auto p = f.populations();
+      .def("populations", [](const FluidLattice& f, bool zeroCentred) {
+             auto p = f.populations(zeroCentred);
              py::array_t<Real> out({py::ssize_t(27), py::ssize_t(f.shape().cells())});
              std::copy(p.begin(), p.end(), out.mutable_data());
-             return out; })
+             return out; }, py::arg("zero_centred") = false,
+           "Post-collision populations (27, cells); zero_centred=True gives the stored f - w "
+           "(bit-exact checkpoints).")
       .def("set_populations", [](FluidLattice& f, py::array_t<Real, py::array::c_style | py::array::forcecast> a,
-                                 long long steps) {
-             f.setPopulations(flatten(a, 27 * f.shape().cells(), "populations"), steps); },
-           py::arg("populations"), py::arg("steps") = 0,
+                                 long long steps, bool zeroCentred) {
+             f.setPopulations(flatten(a, 27 * f.shape().cells(), "populations"), steps, zeroCentred); },
+           py::arg("populations"), py::arg("steps") = 0, py::arg("zero_centred") = false,
            "Restore post-collision populations (27, cells) saved by populations().")
       .def("cell_kinds", [](const FluidLattice& f) {
              auto k = f.cellKinds();
