@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from rockscour import Fluid, _core
+
+from conftest import _make_settings
 from rockscour.validation.lbm_cases import taylor_green_fields
 
 
@@ -39,15 +41,8 @@ def central_gradient(u, periodic=(True, True, True)):
 
 
 def les_lattice(shape, u0, c_wale=0.5, faces=None, tau=0.6, collision="mrt"):
-    s = _core.FluidSettings()
-    s.shape = list(shape)
-    s.tau = tau
-    s.collision = getattr(_core.CollisionModel, collision)
-    s.les = True
-    s.c_wale = c_wale
-    for face, name in (faces or {}).items():
-        s.set_face(face, _core.FaceRule(getattr(_core.FaceType, name)))
-    L = _core.FluidLattice(s)
+    L = _core.FluidLattice(_make_settings(shape, tau=tau, collision=collision, les=True,
+                                          c_wale=c_wale, faces=faces))
     nx, ny, nz = shape
     L.initialise(np.ones((nz, ny, nx)), u0)
     return L
@@ -131,7 +126,7 @@ def test_wale_of_random_field_after_one_step(walls):
     nx, ny, nz = shape
     rng = np.random.default_rng(21)
     u0 = 0.02 * rng.uniform(-1, 1, (3, nz, ny, nx))
-    faces = {2: "free_slip", 3: "free_slip", 4: "no_slip", 5: "no_slip"} if walls else None
+    faces = {"y-": "free_slip", "y+": "free_slip", "z-": "no_slip", "z+": "no_slip"} if walls else None
     L = les_lattice(shape, u0, c_wale=0.4, faces=faces)
     L.step(1)
     nu_t = L.eddy_viscosity()

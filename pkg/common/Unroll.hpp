@@ -9,12 +9,3 @@
 #else
 #define ROCKSCOUR_UNROLL
 #endif
-
-// Vectorise a loop whose iterations are independent (OpenMP SIMD; ignored
-// where unsupported).
-#if defined(_OPENMP) && !defined(__CUDA_ARCH__)
-#define ROCKSCOUR_PRAGMA(text) _Pragma(#text)
-#define ROCKSCOUR_SIMD_OR(var) ROCKSCOUR_PRAGMA(omp simd reduction(| : var))
-#else
-#define ROCKSCOUR_SIMD_OR(var)
-#endif
