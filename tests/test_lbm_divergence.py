@@ -57,6 +57,7 @@ def test_blow_up_is_caught_at_the_step_it_happens():
     assert m, message
     step, i, j, k = (int(v) for v in m.groups()[:4])
     density, speed = float(m.group(5)), float(m.group(6))
+    assert info.value.step == step and info.value.cell == (i, j, k)  # also as attributes
     nx, ny, nz = SHAPE
     assert 1 < step < 3000 and L.steps == step
     assert 0 <= i < nx and 0 <= j < ny and 0 <= k < nz

@@ -230,11 +230,12 @@ def test_initial_array_sizes(make_lattice):
     n = nx * ny * nz
     L = make_lattice((nx, ny, nz))
     rho, u = np.ones((nz, ny, nx)), np.zeros((3, nz, ny, nx))
-    refused(lambda: L.initialise(np.ones((nz, ny, nx + 1)), u), "rho", f"{n + nz * ny}", f"{n}")
-    refused(lambda: L.initialise(rho, np.zeros((2, nz, ny, nx))), "velocity", f"{2 * n}",
-            f"{3 * n}")
+    # grid arrays are checked against the grid's shape, named in (z, y, x) order
+    refused(lambda: L.initialise(np.ones((nz, ny, nx + 1)), u), "rho", f"({nz}, {ny}, {nx})")
+    refused(lambda: L.initialise(rho, np.zeros((2, nz, ny, nx))), "velocity",
+            f"(3, {nz}, {ny}, {nx})")
     refused(lambda: L.set_populations(np.ones((26, n))), "populations", f"{27 * n}")
-    refused(lambda: L.set_solid(np.zeros((nz, ny, nx + 1))), "solid", "one value per cell")
+    refused(lambda: L.set_solid(np.zeros((nz, ny, nx + 1))), "solid", f"({nz}, {ny}, {nx})")
     L.initialise(rho, u)  # the right sizes are accepted
 
 
@@ -278,3 +279,56 @@ def test_set_populations_refuses_non_finite(make_lattice):
         refused(lambda: L.set_populations(f, 3), "populations", "finite")
     assert np.array_equal(L.populations(), saved)
     assert L.steps == 3
+
+
+def test_settings_of_a_lattice_are_a_copy():
+    s = _core.FluidSettings()
+    s.shape = [4, 4, 4]
+    L = _core.FluidLattice(s)
+    view = L.settings
+    view.tau = 0.9
+    view.shape = [64, 64, 64]
+    assert L.settings.tau == pytest.approx(0.6) and L.settings.shape == [4, 4, 4]
+    L.step(1)  # the lattice is untouched
+    refused(lambda: s.face(7), "face index")
+
+
+def test_grid_arrays_must_have_grid_shape():
+    s = _core.FluidSettings()
+    s.shape = [5, 4, 3]
+    L = _core.FluidLattice(s)
+    refused(lambda: L.initialise(np.ones((5, 4, 3)), np.zeros((3, 3, 4, 5))), "rho", "(3, 4, 5)")
+    refused(lambda: L.set_solid(np.zeros((5, 4, 3))), "solid mask", "(3, 4, 5)")
+    refused(lambda: setattr(s, "divergence_speed_max", math.nan), "divergence_speed_max")
+
+
+def test_solid_mask_after_initialise_equals_mask_before():
+    """Setting obstacles after the flow is initialised gives the same run as
+    setting them first (closed cells store zero velocity for WALE)."""
+    n = 12
+    rng = np.random.default_rng(5)
+    u0 = 0.02 * rng.uniform(-1, 1, (3, n, n, n))
+    mask = np.zeros((n, n, n), bool)
+    mask[4:8, 3:9, 5:7] = True
+
+    def lattice():
+        s = _core.FluidSettings()
+        s.shape = [n, n, n]
+        s.les = True
+        return _core.FluidLattice(s)
+
+    before, after = lattice(), lattice()
+    before.set_solid(mask)
+    before.initialise(np.ones((n, n, n)), np.where(mask, 0.0, u0))
+    after.initialise(np.ones((n, n, n)), np.where(mask, 0.0, u0))
+    after.set_solid(mask)
+    before.step(3)
+    after.step(3)
+    fluid = ~mask
+    assert np.array_equal(before.velocity()[:, fluid], after.velocity()[:, fluid])
+    assert np.array_equal(before.eddy_viscosity()[fluid], after.eddy_viscosity()[fluid])
+    # Opening the obstacle again starts those cells at rest.
+    after.set_solid(np.zeros((n, n, n)))
+    assert np.abs(after.velocity()[:, mask]).max() < 1e-15
+    after.step(2)
+    assert np.isfinite(after.velocity()).all()

@@ -47,6 +47,10 @@ void FluidLattice::validate() const {
   const auto& s = settings_;
   require(s.shape.nx >= 1 && s.shape.ny >= 1 && s.shape.nz >= 1,
           "grid shape must be at least 1 cell along every axis");
+  // 2^36 cells would already need 32 TB of populations; the bound keeps
+  // every index and byte count far inside 64 bits.
+  require(double(s.shape.nx) * s.shape.ny * s.shape.nz <= double(1LL << 36),
+          "grid shape has more than 2^36 cells");
   require(std::isfinite(s.tau) && s.tau > 0.5,
           "tau = " + std::to_string(s.tau) +
               " is not allowed: the relaxation time must be finite and > 0.5 "
@@ -151,7 +155,32 @@ void FluidLattice::setSolidCells(const std::vector<std::uint8_t>& solid) {
   require((long long)solid.size() == shape().cells(),
           "solid mask has " + std::to_string(solid.size()) + " entries, the grid has " +
               std::to_string(shape().cells()) + " cells");
+  // Cells that change kind get a consistent state: newly opened cells start
+  // at rest at the reference density (post-collision form feq + S/2 in f - w),
+  // newly closed ones store zero velocity for the WALE gradient.
+  std::vector<Real> g = populations(true);
+  const long long n = shape().cells();
+  bool opened = false;
+  for (long long i = 0; i < n; ++i) {
+    if (!solidHost_[i] || solid[i]) continue;
+    opened = true;
+    for (int q = 0; q < d3q27::Q; ++q) {
+      double cg = 0;
+      for (int a = 0; a < 3; ++a) cg += d3q27::c(q, a) * settings_.gravity[a];
+      g[q * n + i] = Real(0.5 * 3.0 * d3q27::weight<double>(q) * cg);  // Guo source at u = 0
+    }
+  }
   solidHost_ = solid;
+  for (auto& v : solidHost_) v = v ? 1 : 0;
+  if (opened) setPopulations(g, steps_, true);
+  if (velocityOld_.extent(0)) {
+    auto uOld = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), velocityOld_);
+    for (long long i = 0; i < n; ++i)
+      if (solidHost_[i])
+        for (int a = 0; a < 3; ++a) uOld(a, i) = 0;
+    Kokkos::deep_copy(velocityOld_, uOld);
+    Kokkos::deep_copy(velocityNew_, uOld);
+  }
   classifyCells();
   if (!variantForced_) variant_ = sceneVariant();
   else variant_.walls = variant_.walls || sceneVariant().walls;
@@ -290,7 +319,12 @@ void FluidLattice::checkDivergence() {
     rho += fHost(q, bad);
     for (int a = 0; a < 3; ++a) j[a] += d3q27::c(q, a) * fHost(q, bad);
   }
-  const double speed = std::sqrt(j[0] * j[0] + j[1] * j[1] + j[2] * j[2]) / rho;
+  double u2 = 0;  // velocity as velocity() reports it: j/rho - g/2
+  for (int a = 0; a < 3; ++a) {
+    const double ua = j[a] / rho - 0.5 * settings_.gravity[a];
+    u2 += ua * ua;
+  }
+  const double speed = std::sqrt(u2);
   std::ostringstream msg;
   msg << "fluid diverged at step " << steps_ << " in cell (" << ijk[0] << ", " << ijk[1] << ", "
       << ijk[2] << "): density " << rho << ", speed " << speed

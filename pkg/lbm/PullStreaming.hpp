@@ -52,11 +52,12 @@ struct PullStreaming {
     gatherNearBoundary(x, y, z, cell, f);
   }
 
-  // Rank of a face rule when a diagonal population crosses two faces: walls win.
+  // Rank of a face rule when a diagonal population crosses two faces: walls
+  // win, a moving wall (a lid) over a resting one, whatever the orientation.
   KOKKOS_INLINE_FUNCTION static int precedence(FaceType t) {
     switch (t) {
-      case FaceType::NoSlip:
-      case FaceType::MovingWall: return 3;
+      case FaceType::MovingWall: return 4;
+      case FaceType::NoSlip: return 3;
       case FaceType::VelocityInlet: return 2;
       case FaceType::PressureOutlet: return 1;
       default: return 0;

@@ -5,8 +5,6 @@
 // with g = grad u, S = (g + g^T)/2 and Sd the traceless symmetric part of g.g.
 // It vanishes in pure shear and near walls without damping functions.
 // All quantities in lattice units (D = dx = 1); T is Real or a Pack.
-#include <limits>
-
 #include "pkg/common/Pack.hpp"
 
 namespace rockscour::lbm {
@@ -29,9 +27,9 @@ KOKKOS_FORCEINLINE_FUNCTION T waleEddyViscosity(const T g[3][3], ScalarOfT<T> cW
     }
   const T rootSdsd = rockscour::sqrt(sdsd);
   const T denom = ss * ss * rockscour::sqrt(ss) + sdsd * rockscour::sqrt(rootSdsd);
-  // Zero gradient gives 0/0: the floor makes it 0 without a branch.
-  return (cWale * cWale) * sdsd * rootSdsd /
-         rockscour::max(denom, std::numeric_limits<Real>::min());
+  // Zero gradient gives 0/0: the floor (a literal, usable in device code and
+  // above float's smallest normal) makes it 0 without a branch.
+  return (cWale * cWale) * sdsd * rootSdsd / rockscour::max(denom, Real(1e-30));
 }
 
 }  // namespace rockscour::lbm

@@ -1,4 +1,6 @@
 // Bindings of pkg/lbm: the lattice (lattice units), unit conversion and output.
+#include <cmath>
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -28,6 +30,20 @@ py::array_t<Real> gridArray(const std::vector<Real>& data, const LatticeShape& s
   return out;
 }
 
+// A grid array must have shape (nz, ny, nx), or (components, nz, ny, nx).
+template <class Array>
+void requireGridShape(const Array& a, const LatticeShape& s, int components, const char* what) {
+  std::vector<py::ssize_t> want{s.nz, s.ny, s.nx};
+  if (components > 1) want.insert(want.begin(), components);
+  bool ok = a.ndim() == py::ssize_t(want.size());
+  for (std::size_t i = 0; ok && i < want.size(); ++i) ok = a.shape(i) == want[i];
+  if (!ok) {
+    std::string shape = "(";
+    for (std::size_t i = 0; i < want.size(); ++i) shape += std::to_string(want[i]) + (i + 1 < want.size() ? ", " : ")");
+    throw std::invalid_argument(std::string(what) + " must have shape " + shape + " (z, y, x order)");
+  }
+}
+
 std::vector<Real> flatten(py::array_t<Real, py::array::c_style | py::array::forcecast> a,
                           long long expected, const char* what) {
   if (a.size() != expected)
@@ -41,7 +57,19 @@ std::vector<Real> flatten(py::array_t<Real, py::array::c_style | py::array::forc
 namespace rockscour::binding {
 
 void bindLbm(py::module_& m) {
-  py::register_exception<DivergenceError>(m, "DivergenceError", PyExc_RuntimeError);
+  // DivergenceError carries .step and .cell (i, j, k) besides its message.
+  static py::exception<DivergenceError> divergenceType(m, "DivergenceError", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const DivergenceError& e) {
+      py::object type = py::reinterpret_borrow<py::object>(divergenceType.ptr());
+      py::object error = type(e.what());
+      error.attr("step") = e.step;
+      error.attr("cell") = py::make_tuple(e.cell[0], e.cell[1], e.cell[2]);
+      PyErr_SetObject(divergenceType.ptr(), error.ptr());
+    }
+  });
 
   py::enum_<FaceType>(m, "FaceType")
       .value("periodic", FaceType::Periodic)
@@ -96,13 +124,19 @@ void bindLbm(py::module_& m) {
       .def("set_face", [](FluidSettings& s, int face, const FaceRule<Real>& r) {
              if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
              s.box.face[face] = r; })
-      .def("face", [](const FluidSettings& s, int face) { return s.box.face[face]; })
+      .def("face", [](const FluidSettings& s, int face) {
+             if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
+             return s.box.face[face]; })
       .def_property("divergence_density_max",
                     [](const FluidSettings& s) { return s.limits.rhoMax; },
-                    [](FluidSettings& s, Real v) { s.limits.rhoMax = v; })
+                    [](FluidSettings& s, Real v) {
+                      if (!(std::isfinite(v) && v > 1)) throw std::invalid_argument("divergence_density_max must be finite and > 1");
+                      s.limits.rhoMax = v; })
       .def_property("divergence_speed_max",
                     [](const FluidSettings& s) { return std::sqrt(s.limits.speed2Max); },
-                    [](FluidSettings& s, Real v) { s.limits.speed2Max = v * v; });
+                    [](FluidSettings& s, Real v) {
+                      if (!(std::isfinite(v) && v > 0)) throw std::invalid_argument("divergence_speed_max must be finite and > 0");
+                      s.limits.speed2Max = v * v; });
 
   py::class_<KernelVariant>(m, "KernelVariant")
       .def(py::init([](bool f, bool l, bool w) { return KernelVariant{f, l, w}; }),
@@ -121,15 +155,20 @@ void bindLbm(py::module_& m) {
       .def_property_readonly("shape", [](const FluidLattice& f) {
         return std::array<int, 3>{f.shape().nx, f.shape().ny, f.shape().nz}; })
       .def_property_readonly("steps", &FluidLattice::stepCount)
-      .def_property_readonly("settings", &FluidLattice::settings)
-      .def("step", &FluidLattice::step, py::arg("n") = 1, py::call_guard<py::gil_scoped_release>())
+      .def_property_readonly("settings", [](const FluidLattice& f) { return f.settings(); },
+                             "A copy of the settings (changing it does not change the lattice).")
+      // The GIL stays held: a lattice (and Kokkos 3.4's OpenMP back-end) must
+      // not be driven from two Python threads at once.
+      .def("step", &FluidLattice::step, py::arg("n") = 1)
       .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
-             if (a.size() != f.shape().cells()) throw std::invalid_argument("solid mask must have one value per cell");
+             requireGridShape(a, f.shape(), 1, "solid mask");
              f.setSolidCells(std::vector<std::uint8_t>(a.data(), a.data() + a.size())); },
            "Fixed solid cells from an array of shape (nz, ny, nx), non-zero = solid.")
       .def("initialise", [](FluidLattice& f, py::array_t<Real, py::array::c_style | py::array::forcecast> rho,
                             py::array_t<Real, py::array::c_style | py::array::forcecast> u) {
              const long long n = f.shape().cells();
+             requireGridShape(rho, f.shape(), 1, "rho");
+             requireGridShape(u, f.shape(), 3, "velocity");
              f.initialise(flatten(rho, n, "rho"), flatten(u, 3 * n, "velocity")); },
            py::arg("rho"), py::arg("velocity"),
            "Equilibrium state: rho (nz, ny, nx), velocity (3, nz, ny, nx), lattice units.")

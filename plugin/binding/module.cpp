@@ -29,8 +29,13 @@ PYBIND11_MODULE(_core, m) {
     // left to the OpenMP runtime and the user (benchmarks set it explicitly).
     setenv("OMP_PROC_BIND", "false", 0);
     // Threads: OMP_NUM_THREADS as usual for OpenMP; ROCKSCOUR_THREADS overrides.
+#if KOKKOS_VERSION >= 40000
+    Kokkos::InitializationSettings args;
+    if (const char* t = std::getenv("ROCKSCOUR_THREADS")) args.set_num_threads(std::atoi(t));
+#else
     Kokkos::InitArguments args;
     if (const char* t = std::getenv("ROCKSCOUR_THREADS")) args.num_threads = std::atoi(t);
+#endif
     Kokkos::initialize(args);
     auto atexit = py::module_::import("atexit");
     atexit.attr("register")(py::cpp_function([]() {
