@@ -72,6 +72,15 @@ def ensure_threads(threads):
     os.execve(PYTHON, [PYTHON, os.path.abspath(sys.argv[0]), *sys.argv[1:]], want)
 
 
+def start_run(name, args):
+    """Common start of a single-process benchmark: thread environment (may
+    re-exec), output paths, and the thread count in force.
+    Returns (json_path, png_path, threads)."""
+    ensure_threads(args.threads)
+    json_path, png_path = out_paths(name, args.out, args.quick)
+    return json_path, png_path, int(os.environ.get("OMP_NUM_THREADS", "0"))
+
+
 def run_worker(script, args, threads, timeout=None, python=PYTHON):
     """Run ``python script *args --worker-json FILE`` with OMP_NUM_THREADS=threads
     (+ OMP_PROC_BIND=spread, OMP_PLACES=cores); its stdout/stderr pass through.

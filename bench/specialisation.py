@@ -89,10 +89,8 @@ def make(core, a, scene, forced):
 
 def main():
     a = parse_args()
-    C.ensure_threads(a.threads)
+    json_path, png_path, threads = C.start_run(NAME, a)
     core = C.core()
-    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
-    threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     cases = [c for c in CASES if not (a.no_channel and c[1] == "channel")]
     cells = a.n ** 3
     print(f"specialisation: {a.collision.upper()}, n = {a.n} ({cells} cells), {threads} thread(s), "

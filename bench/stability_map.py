@@ -166,11 +166,9 @@ def bisect_model(a, probe, model, log):
 
 def main():
     a = parse_args()
-    C.ensure_threads(a.threads)
+    json_path, png_path, threads = C.start_run(NAME, a)
     core = C.core()
     cases = C.lbm_cases()
-    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
-    threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     probe = Probe(a, core, cases)
     print(f"stability_map: TGV {a.n}^3, U = {a.amplitude}, L = n/(2 pi) = {probe.L:.3f}, "
           f"{a.turnovers:g} L/U = {probe.steps} steps per probe, {threads} thread(s), "

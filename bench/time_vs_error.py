@@ -59,10 +59,8 @@ def parse_args():
 
 def main():
     a = parse_args()
-    C.ensure_threads(a.threads)
+    json_path, png_path, threads = C.start_run(NAME, a)
     cases = C.lbm_cases()
-    json_path, png_path = C.out_paths(NAME, a.out, a.quick)
-    threads = int(os.environ.get("OMP_NUM_THREADS", "0"))
     print(f"time_vs_error: {threads} thread(s), cases {a.cases}, collisions {a.collisions}", flush=True)
     rows, orders = [], []
     for case in a.cases:
