@@ -4,4 +4,5 @@
 namespace rockscour::binding {
 int& liveKokkosObjects();
 void bindLbm(pybind11::module_& m);
+void bindDem(pybind11::module_& m);
 }  // namespace rockscour::binding

@@ -57,4 +57,5 @@ PYBIND11_MODULE(_core, m) {
   }, py::arg("array_bytes") = 512e6, py::arg("repeats") = 10,
   "STREAM-like copy bandwidth [bytes/s] (read + write) of the default execution space.");
   rockscour::binding::bindLbm(m);
+  rockscour::binding::bindDem(m);
 }

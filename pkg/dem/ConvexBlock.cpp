@@ -1,0 +1,241 @@
+#include "pkg/dem/ConvexBlock.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace rockscour::dem {
+
+namespace {
+
+[[noreturn]] void refuse(const std::string& message) { throw BlockGeometryError(message); }
+
+std::string vec(const Eigen::Vector3d& v) {
+  std::ostringstream s;
+  s << "(" << v.x() + 0.0 << ", " << v.y() + 0.0 << ", " << v.z() + 0.0 << ")";  // no "-0"
+  return s.str();
+}
+
+// The planes bound a finite region only if their normals surround the origin:
+// every face of the normals' convex hull must have the origin strictly on its
+// inner side. Returns a direction no plane bounds, or zero if there is none.
+Eigen::Vector3d unboundedDirection(const std::vector<Eigen::Vector3d>& n) {
+  const int m = int(n.size());
+  const double tol = 1e-12;
+  bool anyFace = false;
+  for (int i = 0; i < m; ++i)
+    for (int j = i + 1; j < m; ++j)
+      for (int k = j + 1; k < m; ++k) {
+        Eigen::Vector3d p = (n[j] - n[i]).cross(n[k] - n[i]);
+        if (p.norm() < 1e-12) continue;
+        p.normalize();
+        double lo = 0, hi = 0;
+        for (const auto& q : n) {
+          lo = std::min(lo, p.dot(q - n[i]));
+          hi = std::max(hi, p.dot(q - n[i]));
+        }
+        if (hi > tol && lo < -tol) continue;
+        if (hi > tol) p = -p;  // outward: all normals on the non-positive side
+        anyFace = true;
+        if (p.dot(-n[i]) >= -tol) return p;  // origin not strictly inside this face
+      }
+  if (!anyFace) {  // all normals coplanar: the normal of that plane is unbounded
+    Eigen::Vector3d p = n[0].cross(n[1]);
+    for (int j = 2; p.norm() < 1e-12 && j < m; ++j) p = n[0].cross(n[j]);
+    return p.norm() < 1e-12 ? Eigen::Vector3d(n[0].unitOrthogonal()) : Eigen::Vector3d(p.normalized());
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+ConvexBlock ConvexBlock::fromPlanes(const std::vector<Eigen::Vector3d>& normals,
+                                    const std::vector<double>& distances, bool dropRedundant) {
+  if (normals.size() != distances.size())
+    refuse("got " + std::to_string(normals.size()) + " normals but " +
+           std::to_string(distances.size()) + " distances");
+  if (normals.size() < 4) refuse("a closed block needs at least 4 face planes, got " +
+                                 std::to_string(normals.size()));
+  ConvexBlock b;
+  double scale = 0;
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    const double len = normals[i].norm();
+    if (!(std::isfinite(len) && len > 0 && std::isfinite(distances[i])))
+      refuse("plane " + std::to_string(i) + ": normal " + vec(normals[i]) + ", distance " +
+             std::to_string(distances[i]) + " is not a finite plane");
+    b.normals_.push_back(normals[i] / len);
+    b.distances_.push_back(distances[i] / len);
+    scale = std::max(scale, std::abs(distances[i] / len));
+  }
+  const Eigen::Vector3d open = unboundedDirection(b.normals_);
+  if (open.norm() > 0)
+    refuse("open block: no face plane bounds the direction " + vec(open) +
+           " (the outward normals must surround every direction)");
+  const double tol = 1e-9 * std::max(scale, 1e-300);
+  const int m = int(b.normals_.size());
+  // Corners: every feasible intersection of three planes, duplicates merged.
+  for (int i = 0; i < m; ++i)
+    for (int j = i + 1; j < m; ++j)
+      for (int k = j + 1; k < m; ++k) {
+        Eigen::Matrix3d A;
+        A.row(0) = b.normals_[i];
+        A.row(1) = b.normals_[j];
+        A.row(2) = b.normals_[k];
+        if (std::abs(A.determinant()) < 1e-12) continue;
+        const Eigen::Vector3d x =
+            A.partialPivLu().solve(Eigen::Vector3d(b.distances_[i], b.distances_[j], b.distances_[k]));
+        bool feasible = true;
+        for (int p = 0; p < m && feasible; ++p) feasible = b.normals_[p].dot(x) <= b.distances_[p] + tol;
+        if (!feasible) continue;
+        bool known = false;
+        for (const auto& v : b.vertices_) known = known || (v - x).norm() <= 10 * tol;
+        if (!known) b.vertices_.push_back(x);
+      }
+  if (b.vertices_.size() < 4)
+    refuse("the planes enclose no volume (" + std::to_string(b.vertices_.size()) +
+           " corners found): the block is open, empty or degenerate");
+  // Planes that carry no face (fewer than 3 corners on them) are redundant.
+  std::vector<int> redundant;
+  for (int p = 0; p < m; ++p) {
+    int on = 0;
+    for (const auto& v : b.vertices_) on += std::abs(b.normals_[p].dot(v) - b.distances_[p]) <= 10 * tol;
+    if (on < 3) redundant.push_back(p);
+  }
+  if (!redundant.empty()) {
+    if (!dropRedundant) {
+      std::string list;
+      for (int p : redundant) list += (list.empty() ? "" : ", ") + std::to_string(p);
+      refuse("plane(s) " + list + " bound no face (redundant); remove them or pass drop_redundant=True");
+    }
+    for (auto it = redundant.rbegin(); it != redundant.rend(); ++it) {
+      b.normals_.erase(b.normals_.begin() + *it);
+      b.distances_.erase(b.distances_.begin() + *it);
+    }
+  }
+  b.buildFaces(10 * tol);
+  b.computeMassProperties();
+  if (!(b.volume_ > 1e-12 * std::pow(scale, 3)))
+    refuse("the block has zero volume (degenerate planes)");
+  return b;
+}
+
+void ConvexBlock::buildFaces(double tol) {
+  faces_.clear();
+  std::map<std::pair<int, int>, int> edgeUse;  // directed edge -> count
+  for (std::size_t p = 0; p < normals_.size(); ++p) {
+    std::vector<int> on;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (std::size_t v = 0; v < vertices_.size(); ++v)
+      if (std::abs(normals_[p].dot(vertices_[v]) - distances_[p]) <= tol) {
+        on.push_back(int(v));
+        centre += vertices_[v];
+      }
+    centre /= double(on.size());
+    const Eigen::Vector3d& n = normals_[p];
+    const Eigen::Vector3d u = (vertices_[on[0]] - centre).normalized();
+    const Eigen::Vector3d w = n.cross(u);
+    std::sort(on.begin(), on.end(), [&](int a, int c) {
+      const Eigen::Vector3d ra = vertices_[a] - centre, rc = vertices_[c] - centre;
+      return std::atan2(ra.dot(w), ra.dot(u)) < std::atan2(rc.dot(w), rc.dot(u));
+    });
+    for (std::size_t i = 0; i < on.size(); ++i) ++edgeUse[{on[i], on[(i + 1) % on.size()]}];
+    faces_.push_back(on);
+  }
+  // Closed surface: every edge is used once in each direction by two faces.
+  for (const auto& [edge, count] : edgeUse)
+    if (count != 1 || edgeUse.count({edge.second, edge.first}) != 1)
+      refuse("the faces do not close: the edge between corners " + vec(vertices_[edge.first]) +
+             " and " + vec(vertices_[edge.second]) +
+             " borders one face only, so the block is open (a direction without a bounding plane)");
+}
+
+void ConvexBlock::computeMassProperties() {
+  // Tetrahedra from an interior point (mean of corners) to fan triangles of
+  // each face; exact volume, first and second moments.
+  Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  for (const auto& v : vertices_) o += v;
+  o /= double(vertices_.size());
+  double volume = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();  // int x x^T dV about o
+  for (const auto& face : faces_)
+    for (std::size_t i = 1; i + 1 < face.size(); ++i) {
+      const Eigen::Vector3d a = vertices_[face[0]] - o, b = vertices_[face[i]] - o,
+                            c = vertices_[face[i + 1]] - o;
+      const double v = a.dot(b.cross(c)) / 6.0;  // positive: faces are counter-clockwise outside
+      const Eigen::Vector3d s = a + b + c;       // the fourth corner is o (origin here)
+      volume += v;
+      first += v * s / 4.0;
+      second += v / 20.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
+    }
+  volume_ = volume;
+  const Eigen::Vector3d shift = first / volume;  // centroid relative to o
+  centroid_ = o + shift;
+  const Eigen::Matrix3d aboutCentroid = second - volume * shift * shift.transpose();
+  inertia_ = aboutCentroid.trace() * Eigen::Matrix3d::Identity() - aboutCentroid;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(inertia_);
+  principalMoments_ = eig.eigenvalues();
+  principalAxes_ = eig.eigenvectors();
+  if (principalAxes_.determinant() < 0) principalAxes_.col(2) *= -1.0;
+}
+
+std::vector<double> ConvexBlock::distancesFromCentroid() const {
+  std::vector<double> d(distances_.size());
+  for (std::size_t i = 0; i < d.size(); ++i) d[i] = distances_[i] - normals_[i].dot(centroid_);
+  return d;
+}
+
+ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& points) {
+  const int n = int(points.size());
+  if (n < 4) refuse("a block needs at least 4 vertices, got " + std::to_string(n));
+  double scale = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!points[i].allFinite()) refuse("vertex " + std::to_string(i) + " is not finite");
+    for (int j = 0; j < i; ++j) {
+      scale = std::max(scale, (points[i] - points[j]).norm());
+      if ((points[i] - points[j]).norm() == 0)
+        refuse("vertices " + std::to_string(j) + " and " + std::to_string(i) + " coincide");
+    }
+  }
+  const double tol = 1e-9 * scale;
+  // Hull planes: through three vertices with every vertex on one side.
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<double> distances;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      for (int k = j + 1; k < n; ++k) {
+        Eigen::Vector3d nrm = (points[j] - points[i]).cross(points[k] - points[i]);
+        if (nrm.norm() <= 1e-12 * scale * scale) continue;
+        nrm.normalize();
+        double lo = 0, hi = 0;
+        for (const auto& p : points) {
+          const double s = nrm.dot(p - points[i]);
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+        if (hi > tol && lo < -tol) continue;  // vertices on both sides: not a hull plane
+        if (hi > tol) nrm = -nrm;
+        const double d = nrm.dot(points[i]);
+        bool known = false;
+        for (std::size_t p = 0; p < normals.size() && !known; ++p)
+          known = normals[p].dot(nrm) > 1 - 1e-12 && std::abs(distances[p] - d) <= tol;
+        if (!known) {
+          normals.push_back(nrm);
+          distances.push_back(d);
+        }
+      }
+  if (normals.size() < 4) refuse("the vertices are coplanar: the block has zero volume");
+  ConvexBlock b = fromPlanes(normals, distances);
+  for (int i = 0; i < n; ++i) {
+    bool corner = false;
+    for (const auto& v : b.vertices_) corner = corner || (v - points[i]).norm() <= 10 * tol;
+    if (!corner)
+      refuse("vertex " + std::to_string(i) + " " + vec(points[i]) +
+             " is not a corner of the convex hull: the block is not convex (or the vertex is "
+             "redundant, inside a face or edge)");
+  }
+  return b;
+}
+
+}  // namespace rockscour::dem
