@@ -1,6 +1,7 @@
 """The fluid runs inside Debian's YADE (yade -n -x), with the threads YADE
 is given (-j2), through the package that setup.sh registers for
 /usr/bin/python3. Skipped where YADE is not installed."""
+import math
 import os
 import shutil
 import subprocess
@@ -31,4 +32,4 @@ def test_fluid_runs_inside_yade(tmp_path):
     print(run.stdout[-500:])
     assert line is not None, run.stdout[-2000:] + run.stderr[-2000:]
     _, threads, steps, umax = line.split()
-    assert int(threads) == 2 and int(steps) == 20 and float(umax) >= 0.0
+    assert int(threads) == 2 and int(steps) == 20 and math.isfinite(float(umax))

@@ -163,10 +163,10 @@ struct StreamCollideKernel {
     Real invY = 0, invZ = 0;
     if (LES) {
       int lo, hi;
-      invY = neighbourRows(1, y, z, lo, hi);
+      invY = neighbourCoordinates(1, y, lo, hi);
       yLo = sh.index(0, lo, z);
       yHi = sh.index(0, hi, z);
-      invZ = neighbourRows(2, y, z, lo, hi);
+      invZ = neighbourCoordinates(2, z, lo, hi);
       zLo = sh.index(0, y, lo);
       zHi = sh.index(0, y, hi);
     }
@@ -205,17 +205,18 @@ struct StreamCollideKernel {
       for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z);
   }
 
-  // Neighbour coordinates along axis b (1 or 2) of an x-line and the inverse
+  // Neighbour coordinates lo, hi of coordinate c along axis b and the inverse
   // span of the difference: central inside or across periodic faces,
-  // one-sided at a non-periodic face.
-  KOKKOS_INLINE_FUNCTION Real neighbourRows(int b, int y, int z, int& lo, int& hi) const {
-    const int c = b == 1 ? y : z;
+  // one-sided at a non-periodic face. Shared by both paths' WALE gradient.
+  KOKKOS_INLINE_FUNCTION Real neighbourCoordinates(int b, int c, int& lo, int& hi) const {
     const int n = pull.shape.extent(b);
     Real span = 2;
-    hi = c + 1 < n ? c + 1 : (pull.box.periodic(b) ? 0 : c);
-    lo = c > 0 ? c - 1 : (pull.box.periodic(b) ? n - 1 : c);
-    if (hi == c) span -= 1;
-    if (lo == c) span -= 1;
+    if (c + 1 < n) hi = c + 1;
+    else if (pull.box.periodic(b)) hi = 0;
+    else { hi = c; span -= 1; }
+    if (c > 0) lo = c - 1;
+    else if (pull.box.periodic(b)) lo = n - 1;
+    else { lo = c; span -= 1; }
     return span > Real(0) ? Real(1) / span : Real(0);
   }
 
@@ -225,21 +226,14 @@ struct StreamCollideKernel {
     const int here[3] = {x, y, z};
     for (int b = 0; b < 3; ++b) {
       int lo[3] = {x, y, z}, hi[3] = {x, y, z};
-      const int n = pull.shape.extent(b);
-      Real span = 2;
-      if (here[b] + 1 < n) hi[b] += 1;
-      else if (pull.box.periodic(b)) hi[b] = 0;
-      else span -= 1;
-      if (here[b] > 0) lo[b] -= 1;
-      else if (pull.box.periodic(b)) lo[b] = n - 1;
-      else span -= 1;
+      const Real inv = neighbourCoordinates(b, here[b], lo[b], hi[b]);
       const long long ch = pull.shape.index(hi[0], hi[1], hi[2]);
       const long long cl = pull.shape.index(lo[0], lo[1], lo[2]);
-      const Real inv = span > Real(0) ? Real(1) / span : Real(0);
       for (int a = 0; a < 3; ++a)
         grad[a][b] = (les.velocityOld(a, ch) - les.velocityOld(a, cl)) * inv;
     }
   }
+
 };
 
 }  // namespace rockscour::lbm
