@@ -478,6 +478,95 @@ void BlockSystem::step(int steps) {
   }
 }
 
+void BlockSystem::imposeStates(const std::vector<Eigen::Vector3d>& positions,
+                               const std::vector<Eigen::Quaterniond>& orientations,
+                               const std::vector<Eigen::Vector3d>& velocities,
+                               const std::vector<Eigen::Vector3d>& angularVelocities, long long step) {
+  iteration_ = step;
+  const std::size_t n = std::size_t(size());
+  if (positions.size() != n || orientations.size() != n || velocities.size() != n || angularVelocities.size() != n)
+    throw std::invalid_argument("imposed states: " + std::to_string(n) + " blocks need " + std::to_string(n) +
+                                " positions, orientations, velocities and angular velocities");
+  for (std::size_t b = 0; b < n; ++b)
+    if (!positions[b].allFinite() || !orientations[b].coeffs().allFinite() || orientations[b].norm() < 1e-12 ||
+        !velocities[b].allFinite() || !angularVelocities[b].allFinite())
+      throw BlockSystemDivergence("block " + std::to_string(b) + " has a non-finite state at step " +
+                                      std::to_string(iteration_),
+                                  iteration_, int(b));
+  for (std::size_t b = 0; b < n; ++b) {
+    position_[b] = positions[b];
+    orientation_[b] = orientations[b].normalized();
+    velocity_[b] = velocities[b];
+    omegaBody_[b] = orientation_[b].conjugate() * angularVelocities[b];
+  }
+  forcesCurrent_ = false;
+}
+
+void BlockSystem::computeContactForces(double elapsed) {
+  if (!(std::isfinite(elapsed) && elapsed >= 0))
+    throw std::invalid_argument("elapsed = " + fmt(elapsed) + " must be >= 0 [s]");
+  requireTimeStep();
+  computeForces(elapsed);
+  checkFinite();
+}
+
+void BlockSystem::setFixed(int b, bool fixed) {
+  fixed_.at(b) = fixed ? 1 : 0;
+  if (fixed) {
+    velocity_[b].setZero();
+    omegaBody_[b].setZero();
+  }
+  forcesCurrent_ = false;
+}
+
+namespace {
+template <class T>
+void keepRenumbered(std::vector<T>& values, const std::vector<int>& newIndex) {
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (newIndex[i] >= 0) values[next++] = values[i];
+  values.resize(next);
+}
+}  // namespace
+
+void BlockSystem::removeBlocks(std::vector<int> blocks) {
+  std::vector<int> newIndex(size(), 0);
+  for (int b : blocks) {
+    if (b < 0 || b >= size())
+      throw std::invalid_argument("block = " + std::to_string(b) + " is not in 0.." + std::to_string(size() - 1));
+    newIndex[b] = -1;
+  }
+  for (int b = 0, next = 0; b < size(); ++b)
+    if (newIndex[b] >= 0) newIndex[b] = next++;
+  keepRenumbered(shapeIndex_, newIndex);
+  keepRenumbered(materialIndex_, newIndex);
+  keepRenumbered(fixed_, newIndex);
+  keepRenumbered(mass_, newIndex);
+  keepRenumbered(inertia_, newIndex);
+  keepRenumbered(position_, newIndex);
+  keepRenumbered(velocity_, newIndex);
+  keepRenumbered(omegaBody_, newIndex);
+  keepRenumbered(force_, newIndex);
+  keepRenumbered(torque_, newIndex);
+  keepRenumbered(orientation_, newIndex);
+  // The renumbering is increasing, so the surviving pairs stay sorted.
+  std::size_t kept = 0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const auto [a, b] = pairs_[p];
+    if (newIndex[a] < 0 || newIndex[b] < 0) continue;
+    pairs_[kept] = {newIndex[a], newIndex[b]};
+    pairState_[kept] = pairState_[p];
+    ++kept;
+  }
+  pairs_.resize(kept);
+  pairState_.resize(kept);
+  pairOut_.assign(kept, {});
+  planeStart_.clear();  // world-geometry layout rebuilt on the next force computation
+  collider_.invalidate();
+  marginBlocks_ = -1;
+  forcesCurrent_ = false;
+}
+
 int BlockSystem::bondContacts() {
   if (!forcesCurrent_) computeForces(0);
   int bonded = 0;

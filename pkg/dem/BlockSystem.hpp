@@ -99,6 +99,25 @@ class BlockSystem {
   void setAngularVelocity(int block, const Eigen::Vector3d& w);
   void setPose(int block, const Eigen::Vector3d& position, const Eigen::Quaterniond& orientation);
 
+  // --- Driven by an outside integrator (YADE's NewtonIntegrator) ----------
+  // Impose the state of every block, fixed ones too (a moving wall's
+  // velocity enters the joints' shear increments); angular velocities in the
+  // world frame [rad/s]; `step`: the outside loop's step they belong to
+  // (error messages count in it). Refused, naming the block, when a state is
+  // not finite.
+  void imposeStates(const std::vector<Eigen::Vector3d>& positions, const std::vector<Eigen::Quaterniond>& orientations,
+                    const std::vector<Eigen::Vector3d>& velocities,
+                    const std::vector<Eigen::Vector3d>& angularVelocities, long long step);
+  // Contact forces and torques (plus gravity x mass: set gravity to zero when
+  // the integrator adds it) at the imposed state. `elapsed` [s]: time since
+  // the previous state, over which the joints' shear displacement accrued
+  // (0 for the first). Checks the time step and the contacts as step() does.
+  void computeContactForces(double elapsed);
+  void setFixed(int block, bool fixed);  // a fixed block has infinite mass
+  // Remove blocks; the others keep their order (indices shift down) and
+  // their contacts keep their history.
+  void removeBlocks(std::vector<int> blocks);
+
   std::vector<ContactReport> contacts() const;
   int contactCount() const;
   int candidatePairs() const { return int(collider_.pairs().size()); }

@@ -51,6 +51,8 @@ class CgridCollider {
   // boxes overlap (plus some that are merely within the skin).
   bool update(const std::vector<Aabb>& boxes);
   const PairList& pairs() const { return pairs_; }
+  // The bodies were renumbered: the next update() rebuilds.
+  void invalidate() { built_ = false; }
   int rebuilds() const { return rebuilds_; }
   double cellSize() const { return cellSizeUsed_; }
 

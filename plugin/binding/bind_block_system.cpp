@@ -35,6 +35,14 @@ OverlapSolver solverNamed(const std::string& name) {
   throw std::invalid_argument("solver = '" + name + "' must be 'dedicated' or 'glpk'");
 }
 
+std::vector<Eigen::Quaterniond> toQuaternions(const rockscour::binding::Points& a) {
+  if (a.ndim() != 2 || a.shape(1) != 4)
+    throw std::invalid_argument("orientations must be an array of shape (n, 4): quaternions (w, x, y, z)");
+  std::vector<Eigen::Quaterniond> out(a.shape(0));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = {a.at(i, 0), a.at(i, 1), a.at(i, 2), a.at(i, 3)};
+  return out;
+}
+
 void checkBlock(const BlockSystem& s, int b) {
   if (b < 0 || b >= s.size())
     throw py::index_error("block = " + std::to_string(b) + " is not in 0.." + std::to_string(s.size() - 1));
@@ -164,6 +172,30 @@ void bindBlockSystem(py::module_& m) {
            },
            py::arg("block"), py::arg("position"), py::arg("orientation"),
            "Move a block (a fixed one too: a wall moved this way has no velocity, so it drags nothing).")
+      .def("impose_states",
+           [](BlockSystem& s, const rockscour::binding::Points& x, const rockscour::binding::Points& q,
+              const rockscour::binding::Points& v, const rockscour::binding::Points& w, long long step) {
+             s.imposeStates(rockscour::binding::toPoints(x, "positions"), toQuaternions(q),
+                            rockscour::binding::toPoints(v, "velocities"),
+                            rockscour::binding::toPoints(w, "angular_velocities"), step);
+           },
+           py::arg("positions"), py::arg("orientations"), py::arg("velocities"), py::arg("angular_velocities"),
+           py::arg("step") = 0,
+           "Driven by an outside integrator: impose every block's state, fixed blocks too: positions (n, 3) [m] "
+           "(centroids), orientations (n, 4) quaternions (w, x, y, z) body to world, velocities (n, 3) [m/s], "
+           "angular_velocities (n, 3) world frame [rad/s]; step: the outside loop's step they belong to (error "
+           "messages count in it). Raises BlockDivergenceError naming a non-finite one.")
+      .def("compute_contact_forces", &BlockSystem::computeContactForces, py::arg("elapsed"),
+           py::call_guard<py::gil_scoped_release>(),
+           "Contact forces and torques at the imposed states into `forces`/`torques` (plus mass x gravity: "
+           "give the system zero gravity when the integrator adds it). elapsed: time since the previous "
+           "imposed state [s], over which the joints' shear displacement accrued (0 for the first). Checks time_step against the critical one and "
+           "raises BlockDivergenceError as step() does.")
+      .def("set_fixed", [](BlockSystem& s, int b, bool fixed) { checkBlock(s, b); s.setFixed(b, fixed); },
+           py::arg("block"), py::arg("fixed"), "Make a block a wall (infinite mass) or free it again.")
+      .def("remove_blocks", &BlockSystem::removeBlocks, py::arg("blocks"),
+           "Remove blocks; the others keep their order (indices shift down) and their contacts keep their "
+           "history.")
       .def_property_readonly("contact_count", &BlockSystem::contactCount)
       .def_property_readonly("candidate_pairs", &BlockSystem::candidatePairs)
       .def_property_readonly("collider_rebuilds", &BlockSystem::colliderRebuilds)

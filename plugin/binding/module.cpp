@@ -20,6 +20,20 @@ int& liveKokkosObjects() {
   return count;
 }
 
+#if defined(KOKKOS_ENABLE_OPENMP) && KOKKOS_VERSION < 40000
+// Kokkos 3's OpenMP backend keeps its instance in a thread-local pointer set
+// only in the thread that initialised it; YADE runs engines in a thread of
+// its own (O.run), where Kokkos would refuse to make Views and run kernels
+// serially. Adopting the instance is safe while the two threads never use
+// Kokkos at once: the bindings that YADE engines call hold the GIL.
+static Kokkos::Impl::OpenMPExec* initialisingInstance = nullptr;
+static void useKokkosInThisThread() {
+  if (!Kokkos::Impl::t_openmp_instance) Kokkos::Impl::t_openmp_instance = initialisingInstance;
+}
+#else
+static void useKokkosInThisThread() {}
+#endif
+
 }  // namespace rockscour::binding
 
 PYBIND11_MODULE(_core, m) {
@@ -37,12 +51,18 @@ PYBIND11_MODULE(_core, m) {
     if (const char* t = std::getenv("ROCKSCOUR_THREADS")) args.num_threads = std::atoi(t);
 #endif
     Kokkos::initialize(args);
+#if defined(KOKKOS_ENABLE_OPENMP) && KOKKOS_VERSION < 40000
+    rockscour::binding::initialisingInstance = Kokkos::Impl::t_openmp_instance;
+#endif
     auto atexit = py::module_::import("atexit");
     atexit.attr("register")(py::cpp_function([]() {
       if (Kokkos::is_initialized() && rockscour::binding::liveKokkosObjects() == 0)
         Kokkos::finalize();
     }));
   }
+  m.def("use_kokkos_in_this_thread", &rockscour::binding::useKokkosInThisThread,
+        "Let the calling thread (e.g. the one YADE's O.run steps engines in) use the Kokkos instance of the "
+        "thread that imported rockscour. Only one thread may use Kokkos at a time (the GIL serialises them).");
   m.def("kokkos_info", []() {
     py::dict d;
     d["execution_space"] = Kokkos::DefaultExecutionSpace::name();
@@ -61,4 +81,5 @@ PYBIND11_MODULE(_core, m) {
   rockscour::binding::bindCollider(m);
   rockscour::binding::bindContactLp(m);
   rockscour::binding::bindBlockSystem(m);
+  rockscour::binding::bindYadeExchange(m);
 }

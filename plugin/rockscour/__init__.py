@@ -8,3 +8,14 @@ from ._core import DivergenceError, kokkos_info
 from .fluid import Fluid, FACES
 
 __all__ = ["Fluid", "FACES", "DivergenceError", "kokkos_info"]
+
+import sys as _sys
+
+if "yade.wrapper" in _sys.modules:  # inside YADE: its engines and body helpers
+    from .block_engine import BlockEngine
+    from .fluid_engine import FluidEngine
+    from .yade_blocks import BlockMat, block, boxBlock, boxWalls, defaultBlockMat, planeWall
+    from .yade_engine import EngineError
+
+    __all__ += ["BlockEngine", "BlockMat", "block", "boxBlock", "boxWalls", "defaultBlockMat", "planeWall",
+                "EngineError", "FluidEngine"]

@@ -32,14 +32,18 @@ def rotation_quaternion(axis, angle):
     return np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * a])
 
 
-def _quaternion_product(p, q):
-    w1, v1 = p[0], np.asarray(p[1:])
-    w2, v2 = q[0], np.asarray(q[1:])
-    return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
+def quaternion_product(p, q):
+    """Hamilton product of quaternions (w, x, y, z); arrays (..., 4) broadcast."""
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    w1, v1, w2, v2 = p[..., :1], p[..., 1:], q[..., :1], q[..., 1:]
+    return np.concatenate([w1 * w2 - np.sum(v1 * v2, axis=-1, keepdims=True),
+                           w1 * v2 + w2 * v1 + np.cross(v1, v2)], axis=-1)
 
 
-def _rotate(q, v):
-    w, u = q[0], np.asarray(q[1:])
+def rotate(q, v):
+    """Vectors v (..., 3) turned by unit quaternions q (..., 4) (w, x, y, z)."""
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    w, u = q[..., :1], q[..., 1:]
     return v + 2 * np.cross(u, np.cross(u, v) + w * v)
 
 
@@ -50,16 +54,16 @@ def add_block(system, block, material, offset=(0.0, 0.0, 0.0), rotation=(1.0, 0.
     ``offset`` [m]. Returns the block index."""
     position, orientation = system.defined_pose(block)
     rotation = np.asarray(rotation, dtype=float)
-    position = _rotate(rotation, np.asarray(position)) + np.asarray(offset, dtype=float)
-    orientation = _quaternion_product(rotation, np.asarray(orientation))
+    position = rotate(rotation, np.asarray(position)) + np.asarray(offset, dtype=float)
+    orientation = quaternion_product(rotation, np.asarray(orientation))
     shape = system.add_shape(block)
     return system.add_block(shape, material, position, orientation, velocity, angular_velocity, fixed)
 
 
-def plane_wall(system, material, point, normal, extent, thickness=None):
-    """Fixed block whose top face lies in the plane through ``point`` with
+def plane_slab(point, normal, extent, thickness=None):
+    """ConvexBlock whose top face lies in the plane through ``point`` with
     outward ``normal``: a square slab of side ``extent`` [m] and
-    ``thickness`` [m] (default extent / 10). Returns the block index."""
+    ``thickness`` [m] (default extent / 10), in world coordinates."""
     n = np.asarray(normal, dtype=float)
     n = n / np.linalg.norm(n)
     t = extent / 10 if thickness is None else thickness
@@ -69,17 +73,16 @@ def plane_wall(system, material, point, normal, extent, thickness=None):
     angle = math.atan2(np.linalg.norm(axis), z @ n)
     # (anti)parallel to z: any horizontal axis turns z onto n
     rotation = rotation_quaternion(axis if np.linalg.norm(axis) > 1e-15 else np.array([1.0, 0.0, 0.0]), angle)
-    return add_block(system, slab, material, offset=point, rotation=rotation, fixed=True)
+    return ConvexBlock.from_vertices(rotate(rotation, slab.vertices) + np.asarray(point, dtype=float))
 
 
-def box_walls(system, material, lo, hi, thickness, lid=False):
-    """Fixed walls around the box [lo, hi] [m]: floor and four sides (and a
-    lid if asked), each ``thickness`` [m] thick, outside the box. Returns
-    the block indices."""
+def box_wall_slabs(lo, hi, thickness, lid=False):
+    """ConvexBlocks walling the box [lo, hi] [m]: floor and four sides (and a
+    lid if asked), each ``thickness`` [m] thick, outside the box."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     size = hi - lo
     centre = (lo + hi) / 2
-    ids = []
+    slabs = []
     for axis in range(3):
         for side in (-1, 1):
             if axis == 2 and side == 1 and not lid:
@@ -88,9 +91,19 @@ def box_walls(system, material, lo, hi, thickness, lid=False):
             extent[axis] = thickness
             c = centre.copy()
             c[axis] = (lo if side < 0 else hi)[axis] + side * thickness / 2
-            ids.append(add_block(system, box(*extent, centre=c), material, fixed=True))
-    return ids
+            slabs.append(box(*extent, centre=c))
+    return slabs
+
+
+def plane_wall(system, material, point, normal, extent, thickness=None):
+    """Fixed block :func:`plane_slab` added to ``system``. Returns its index."""
+    return add_block(system, plane_slab(point, normal, extent, thickness), material, fixed=True)
+
+
+def box_walls(system, material, lo, hi, thickness, lid=False):
+    """Fixed blocks :func:`box_wall_slabs` added to ``system``. Returns their indices."""
+    return [add_block(system, slab, material, fixed=True) for slab in box_wall_slabs(lo, hi, thickness, lid)]
 
 
 __all__ = ["ConvexBlock", "BlockSystem", "BlockDivergenceError", "box", "rotation_quaternion",
-           "add_block", "plane_wall", "box_walls"]
+           "quaternion_product", "rotate", "add_block", "plane_slab", "box_wall_slabs", "plane_wall", "box_walls"]

@@ -1,0 +1,87 @@
+// One crossing per YADE step for BlockEngine: the body states read from YADE
+// in, the contact loads on the bodies out. YADE's body frame (origin P,
+// orientation Q) and the core's block frame (centroid, principal axes)
+// differ by a fixed offset c and turn q0 per block: centroid = P + Q c,
+// orientation = Q q0. Doing this here rather than in numpy keeps the fixed
+// cost of a step small for scenes of a few blocks.
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include "pkg/dem/BlockSystem.hpp"
+#include "plugin/binding/bindings.hpp"
+
+namespace py = pybind11;
+using rockscour::dem::BlockSystem;
+
+namespace {
+
+using Rows = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+template <int N>
+Eigen::Matrix<double, N, 1> fromTuple(PyObject* tuple, const char* what) {
+  if (!PyTuple_Check(tuple) || PyTuple_GET_SIZE(tuple) != N)
+    throw std::invalid_argument(std::string(what) + " must be a tuple of " + std::to_string(N) + " numbers");
+  Eigen::Matrix<double, N, 1> v;
+  for (int k = 0; k < N; ++k) v[k] = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, k));
+  if (PyErr_Occurred()) throw py::error_already_set();
+  return v;
+}
+
+py::tuple exchange(BlockSystem& system, const py::list& states, const Rows& offsets, const Rows& turns,
+                   double elapsed, long long step) {
+  const py::ssize_t n = py::ssize_t(system.size());
+  if (py::ssize_t(py::len(states)) != n || offsets.shape(0) != n || turns.shape(0) != n || offsets.ndim() != 2 ||
+      offsets.shape(1) != 3 || turns.ndim() != 2 || turns.shape(1) != 4)
+    throw std::invalid_argument("exchange: states, offsets (n, 3) and turns (n, 4) must have one row per block");
+  std::vector<Eigen::Vector3d> origin(n), centroid(n), velocity(n), angular(n);
+  std::vector<Eigen::Quaterniond> orientation(n);
+  for (py::ssize_t b = 0; b < n; ++b) {
+    // (pos, ori (w, x, y, z), vel, angVel) of YADE's State, as tuples
+    PyObject* row = PyList_GET_ITEM(states.ptr(), b);
+    if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 4)
+      throw std::invalid_argument("exchange: each state must be (pos, ori, vel, angVel)");
+    origin[b] = fromTuple<3>(PyTuple_GET_ITEM(row, 0), "pos");
+    const Eigen::Vector4d q = fromTuple<4>(PyTuple_GET_ITEM(row, 1), "ori");
+    const Eigen::Quaterniond bodyToWorld(q[0], q[1], q[2], q[3]);
+    const Eigen::Vector3d v = fromTuple<3>(PyTuple_GET_ITEM(row, 2), "vel");
+    angular[b] = fromTuple<3>(PyTuple_GET_ITEM(row, 3), "angVel");
+    const Eigen::Vector3d c(offsets.at(b, 0), offsets.at(b, 1), offsets.at(b, 2));
+    const Eigen::Quaterniond q0(turns.at(b, 0), turns.at(b, 1), turns.at(b, 2), turns.at(b, 3));
+    centroid[b] = origin[b] + bodyToWorld.normalized() * c;
+    orientation[b] = bodyToWorld * q0;
+    velocity[b] = v + angular[b].cross(centroid[b] - origin[b]);
+  }
+  system.imposeStates(centroid, orientation, velocity, angular, step);
+  system.computeContactForces(elapsed);  // with the GIL: Kokkos is shared between YADE's threads
+  // Loads on the bodies that have any, torques about YADE's body origin.
+  py::list rows, forces, torques;
+  for (py::ssize_t b = 0; b < n; ++b) {
+    const Eigen::Vector3d& f = system.forces()[b];
+    const Eigen::Vector3d t = system.torques()[b] + (centroid[b] - origin[b]).cross(f);
+    if (f.isZero(0) && t.isZero(0)) continue;
+    rows.append(b);
+    forces.append(py::make_tuple(f[0], f[1], f[2]));
+    torques.append(py::make_tuple(t[0], t[1], t[2]));
+  }
+  return py::make_tuple(rows, forces, torques);
+}
+
+}  // namespace
+
+namespace rockscour::binding {
+
+void bindYadeExchange(py::module_& m) {
+  m.def("exchange_body_loads", &exchange, py::arg("system"), py::arg("states"), py::arg("offsets"),
+        py::arg("turns"), py::arg("elapsed"), py::arg("step"),
+        "For an outside integrator whose body frames are not the blocks' principal frames (YADE): impose the "
+        "states [(pos, ori (w, x, y, z), vel, angVel), ...] of the body origins, one per block, with each "
+        "block's centroid `offsets` (n, 3) [m] and frame `turns` (n, 4) in its body frame; compute the contact "
+        "forces (BlockSystem.compute_contact_forces(elapsed); step numbers the outside loop's step in error messages) and return (rows, forces, torques) of the "
+        "blocks with a load, torques about the body origins [N, N m].");
+}
+
+}  // namespace rockscour::binding

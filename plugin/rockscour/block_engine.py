@@ -1,0 +1,277 @@
+"""BlockEngine: contacts of polyhedral rock blocks in YADE's scene loop
+(importable inside YADE only).
+
+Each run: find the block bodies (new and erased ones included), read their
+pose and velocity, impose them on the compiled BlockSystem, compute the
+joint forces there (CGRID pairs, LP contact, Hart law) and add forces and
+torques to O.forces. NewtonIntegrator then moves the bodies with its own
+gravity and damping; the core never integrates in this mode.
+"""
+import re
+
+import numpy as np
+import yade.wrapper as _yw
+
+from . import _core
+from .blocks import quaternion_product, rotate
+from .yade_blocks import BlockMat
+from .yade_engine import Attribute, EngineError, PluginEngine, documented, oneOf
+
+O = _yw.Omega()
+
+
+def _margin(name, value):
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} = {value} must be a finite number [m] (< 0: chosen from the blocks)")
+    return value
+
+
+def _mask(name, value):
+    if int(value) != value or value < 0:
+        raise ValueError(f"{name} = {value!r} must be an integer >= 0 (0: every block body)")
+    return int(value)
+
+
+@documented
+class BlockEngine(PluginEngine):
+    """Contacts of polyhedral rock blocks: the CGRID collider (Williams et
+    al. 2003), contact by linear programming with the normal from the
+    potential-particle gradient (Boon et al. 2012) and the Hart et al. (1988)
+    joint law with its shear history, in one engine because they share the
+    pair list and its history. Each run it reads the pose and velocity of
+    the bodies it handles and adds their contact forces and torques to
+    O.forces; NewtonIntegrator, after it, integrates them with its own
+    gravity and damping::
+
+        O.engines = [ForceResetter(), BlockEngine(label='blocks'),
+                     NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.2)]
+
+    Bodies handled: those with a ``Polyhedra`` shape and a :class:`BlockMat`
+    (``rockscour.block(...)``), among the bodies selected by ``mask``; other
+    bodies (spheres...) are left to YADE's engines. Bodies added or erased
+    between runs are taken in or dropped; the other contacts keep their
+    history. Non-dynamic bodies are walls, moving ones included (their
+    velocity enters the joints' shear). Refused with a message naming the
+    fix: being after NewtonIntegrator or without a ForceResetter before it,
+    iterPeriod other than 1, O.dt above :meth:`criticalDt`, a selected body
+    with a Polyhedra shape but no BlockMat or a BlockMat but another shape,
+    YADE Polyhedra contact functors in an InteractionLoop (double forces),
+    and a scene restored by O.load. A blow-up stops the run at its step,
+    naming the body. Changing ``verletMargin`` or ``mask`` rebuilds the
+    contact list at the next run (contact history is lost)."""
+
+    addsForces = True
+    verletMargin = Attribute(-1.0, "collider skin; < 0: 0.1 x the mean bounding radius of the moving blocks",
+                             "m", _margin)
+    solver = Attribute("dedicated", "overlap LP solver: 'dedicated' (vertex walk) or 'glpk' (the reference, "
+                       "one thread)", "", oneOf("dedicated", "glpk"))
+    mask = Attribute(0, "bodies handled: those with (b.mask & mask) != 0; 0: every block body", "", _mask)
+
+    def __init__(self, **kw):
+        PluginEngine.__init__(self, **kw)
+        self._reset()
+
+    def _reset(self):
+        self._system = None
+        self._ids, self._bodies, self._states, self._dynamic = [], [], [], []
+        self._offset = np.zeros((0, 3))        # centroid in YADE's body frame [m]
+        self._turn = np.zeros((0, 4))          # YADE's body frame -> the core's principal frame
+        self._scanned = 0                      # bodies in O.bodies already scanned
+        self._materials = {}                   # id(BlockMat) -> (index, BlockMat, parameters)
+        self._shapes = {}                      # vertex bytes -> shape index
+        self._dt = None
+        self._lastTime = None
+
+    def _attributeChanged(self, name):
+        system = getattr(self, "_system", None)
+        if system is None:
+            return
+        if name == "solver":
+            system.solver = self.solver
+        else:
+            self._reset()
+
+    # -- what users call -------------------------------------------------
+    @property
+    def blockIds(self):
+        """Ids of the bodies this engine handles, in its internal order."""
+        return list(self._ids)
+
+    @property
+    def system(self):
+        """The compiled rockscour BlockSystem behind the engine (None before the first run)."""
+        return self._system
+
+    def criticalDt(self):
+        """Largest O.dt the blocks now in O.bodies accept [s]: (sqrt(1+zeta^2)-zeta) x min over
+        moving blocks of sqrt(m/k), sqrt(I_min/(k R^2)), k = max(jkn, jks) x the largest face area."""
+        self._syncBodies()
+        return self._system.critical_time_step if self._system is not None else float("inf")
+
+    def bondContacts(self):
+        """Bond the joints now overlapping whose materials have cohesion or tensile strength;
+        returns how many. Call after a run (contacts are those of the last run)."""
+        return self._system.bond_contacts() if self._system is not None else 0
+
+    @property
+    def contactCount(self):
+        """Contacts (overlapping or bonded joints) of the last run."""
+        return self._system.contact_count if self._system is not None else 0
+
+    def contacts(self):
+        """Contacts of the last run, as arrays: bodies (m, 2) body ids (A, B), point (overlap centroid,
+        where the force acts) [m], centre (analytic centre) [m], normal (A to B), depth [m],
+        volume [m^3], area [m^2], normal_force [N] (> 0 compression), force on B [N], bonded, sliding."""
+        if self._system is None:
+            return {"bodies": np.zeros((0, 2), dtype=int)}
+        c = self._system.contacts()
+        c["bodies"] = np.asarray(self._ids, dtype=int)[c.pop("blocks")].reshape(-1, 2)
+        return c
+
+    # -- one run in the scene loop -----------------------------------------
+    def _run(self):
+        if self.iterPeriod != 1 or self.virtPeriod or self.realPeriod:
+            raise EngineError(f"{self.name}: iterPeriod = {self.iterPeriod}, virtPeriod = {self.virtPeriod}, "
+                              f"realPeriod = {self.realPeriod}: contact forces are needed at every step "
+                              f"(ForceResetter clears them); use iterPeriod = 1 and no virt/realPeriod")
+        fresh = self._syncBodies()
+        if not self._ids:
+            return  # no blocks: nothing to do
+        self._syncMaterials()
+        if fresh or O.dt != self._dt:
+            self._syncTimeStep()
+        states = [(s.pos.__getinitargs__(), s.ori.__getinitargs__(), s.vel.__getinitargs__(),
+                   s.angVel.__getinitargs__()) for s in self._states]
+        elapsed = 0.0 if self._lastTime is None else max(O.time - self._lastTime, 0.0)
+        try:
+            rows, forces, torques = _core.exchange_body_loads(self._system, states, self._offset, self._turn,
+                                                              elapsed, O.iter)
+        except (_core.BlockDivergenceError, RuntimeError, ValueError) as e:
+            raise EngineError(f"{self.name} at O.iter = {O.iter}: {self._inBodyIds(str(e))}") from None
+        self._lastTime = O.time
+        addF, addT, ids = O.forces.addF, O.forces.addT, self._ids
+        for row, f, t in zip(rows, forces, torques):
+            addF(ids[row], f)
+            addT(ids[row], t)
+
+    def _inBodyIds(self, message):
+        """The core numbers blocks 0..n-1; users know body ids."""
+        def body(match):
+            return f"body {self._ids[int(match.group(1))]}" if int(match.group(1)) < len(self._ids) else match[0]
+
+        message = re.sub(r"\bblocks (\d+) and (\d+)",
+                         lambda m: f"bodies {self._ids[int(m.group(1))]} and {self._ids[int(m.group(2))]}", message)
+        return re.sub(r"\bblock (\d+)", body, message)
+
+    # -- keeping the core in step with O.bodies ------------------------------
+    def _syncBodies(self):
+        """Take in new block bodies and drop erased ones; True when the set changed."""
+        bodies = O.bodies
+        current = [bodies[i] for i in self._ids]
+        changed = False
+        if None in current:
+            gone = [row for row, b in enumerate(current) if b is None]
+            self._system.remove_blocks(gone)
+            keep = [row for row, b in enumerate(current) if b is not None]
+            for name in ("_ids", "_bodies", "_states", "_dynamic"):
+                setattr(self, name, [getattr(self, name)[r] for r in keep])
+            self._offset, self._turn = self._offset[keep], self._turn[keep]
+            current = self._bodies
+            changed = True
+        dynamic = [b.dynamic for b in current]
+        if dynamic != self._dynamic:
+            for row in (r for r, (now, was) in enumerate(zip(dynamic, self._dynamic)) if now != was):
+                self._system.set_fixed(row, not dynamic[row])
+            self._dynamic = dynamic
+            changed = True
+        if len(bodies) != self._scanned:
+            changed |= self._takeIn(bodies, range(self._scanned, len(bodies)))
+            self._scanned = len(bodies)
+        return changed
+
+    def _takeIn(self, bodies, candidates):
+        added = False
+        for i in candidates:
+            b = bodies[i]
+            if b is None or (self.mask and not (b.mask & self.mask)):
+                continue
+            polyhedral, blockMat = isinstance(b.shape, _yw.Polyhedra), isinstance(b.mat, BlockMat)
+            if not (polyhedral or blockMat):
+                continue  # a sphere, a facet...: YADE's own engines handle it
+            if not polyhedral:
+                raise EngineError(f"{self.name}: body {i} has a BlockMat but a {type(b.shape).__name__} shape: "
+                                  f"blocks need a Polyhedra shape (make them with rockscour.block(...)), or give "
+                                  f"the body another material or a mask outside {self.name}.mask")
+            if not blockMat:
+                raise EngineError(f"{self.name}: body {i} has a Polyhedra shape but a {type(b.mat).__name__} "
+                                  f"material: give it a rockscour BlockMat (block(..., material=BlockMat(...))), "
+                                  f"or a mask outside {self.name}.mask")
+            self._addBlock(i, b)
+            added = True
+        return added
+
+    def _addBlock(self, i, b):
+        if self._system is None:
+            self._system = _core.BlockSystem(gravity=(0.0, 0.0, 0.0), damping=0.0,
+                                             verlet_margin=self.verletMargin, solver=self.solver)
+        vertices = np.array([v.__getinitargs__() for v in b.shape.v], dtype=float)
+        key = vertices.tobytes()
+        shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
+        if key not in self._shapes:
+            self._shapes[key] = self._system.add_shape(shape)
+        offset, turn = self._system.defined_pose(shape)
+        s = b.state
+        pos, ori = np.array(s.pos.__getinitargs__()), np.array(s.ori.__getinitargs__())
+        angVel = np.array(s.angVel.__getinitargs__())
+        centroid = pos + rotate(ori, offset)
+        self._system.add_block(self._shapes[key], self._materialIndex(b.mat), centroid,
+                               quaternion_product(ori, turn), np.array(s.vel.__getinitargs__())
+                               + np.cross(angVel, centroid - pos), angVel, not b.dynamic)
+        self._ids.append(i)
+        self._bodies.append(b)
+        self._states.append(s)
+        self._dynamic.append(b.dynamic)
+        self._offset = np.vstack([self._offset, offset])
+        self._turn = np.vstack([self._turn, turn])
+
+    def _materialIndex(self, mat):
+        if id(mat) not in self._materials:
+            parameters = mat.coreParameters()
+            self._materials[id(mat)] = (self._system.add_material(**parameters), mat, parameters)
+        return self._materials[id(mat)][0]
+
+    def _syncMaterials(self):
+        """A BlockMat changed since the last run: the joints use its new values."""
+        for key, (index, mat, parameters) in self._materials.items():
+            if mat.parameters() != parameters:
+                now = mat.coreParameters()
+                self._system.set_material(index, **now)
+                self._materials[key] = (index, mat, now)
+                self._dt = None
+
+    def _syncTimeStep(self):
+        critical = self._system.critical_time_step
+        try:
+            self._system.time_step = O.dt
+        except ValueError:
+            who = self.label or "the BlockEngine"
+            raise EngineError(f"{self.name}: O.dt = {O.dt:.6g} s exceeds the critical time step {critical:.6g} s "
+                              f"of its blocks (stiffest joint a block can form against its mass and inertia): "
+                              f"set O.dt <= {critical:.6g}, e.g. O.dt = 0.5 * {who}.criticalDt()") from None
+        self._dt = O.dt
+
+    def _checkEngines(self, engines):
+        if self.mask:
+            return  # the user keeps the two apart by masks
+        for e in engines:
+            functors = getattr(getattr(e, "geomDispatcher", None), "functors", [])
+            doubled = [type(f).__name__ for f in functors if "Polyhedra_Polyhedra" in type(f).__name__]
+            if doubled:
+                raise EngineError(f"{self.name}: an InteractionLoop has {', '.join(doubled)}: YADE's own "
+                                  f"Polyhedra contacts would act on the blocks as well (forces counted twice); "
+                                  f"remove those functors, or keep YADE's Polyhedra on bodies outside "
+                                  f"{self.name}.mask")
+
+
+__all__ = ["BlockEngine"]

@@ -1,0 +1,271 @@
+"""FluidEngine: the D3Q27 lattice Boltzmann fluid in YADE's scene loop
+(importable inside YADE only).
+
+Each run advances the fluid until its time catches up with YADE's time at
+the end of the step, writes ParaView files when asked, and refuses a scene
+where a moving rock block has left the fluid grid. No forces between fluid
+and blocks yet.
+"""
+import math
+import re
+
+import numpy as np
+import yade.wrapper as _yw
+
+from . import _core
+from .block_engine import BlockEngine
+from .fluid import Fluid
+from .yade_engine import (Attribute, EngineError, PluginEngine, attributes, documented, nonNegativeNumber,
+                          oneOf, positiveNumber)
+
+O = _yw.Omega()
+
+# Fluid's parameter names (as its messages spell them) -> the engine's attributes.
+_ENGINE_NAMES = {"dt": "fluidDt", "u_lattice": "uLattice", "u_ref": "uRef", "max_mach": "maxMach",
+                 "c_wale": "cWale"}
+_NAME_PATTERN = re.compile(r"\b(" + "|".join(_ENGINE_NAMES) + r")\b")
+
+# Attributes that may change once the fluid exists (they only steer output).
+_OUTPUT_ATTRIBUTES = ("vtkDir", "vtkPeriod")
+
+# Rounding slack when converting times to step counts: a time that is a whole number of fluid
+# steps up to floating point error counts as that number of steps.
+_STEP_SLACK = 1e-9
+
+
+def _cells(name, value):
+    cells = tuple(value)
+    if len(cells) != 3 or any(int(n) != n or n < 1 for n in cells):
+        raise ValueError(f"{name} = {value!r} must be three whole numbers of cells >= 1, (nx, ny, nz)")
+    return tuple(int(n) for n in cells)
+
+
+def _vector(name, value):
+    vector = tuple(float(v) for v in value)
+    if len(vector) != 3 or not all(math.isfinite(v) for v in vector):
+        raise ValueError(f"{name} = {value!r} must be three finite numbers")
+    return vector
+
+
+def _optionalPositive(name, value):
+    return None if value is None else positiveNumber(name, value)
+
+
+def _flag(name, value):
+    if value not in (True, False):
+        raise ValueError(f"{name} = {value!r} must be True or False")
+    return bool(value)
+
+
+def _faceRules(name, value):
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"{name} = {value!r} must be a dict face -> rule, e.g. {{'z-': 'no_slip'}}")
+    return dict(value)  # a copy: the dict the user keeps may change without touching the fluid
+
+
+def _directory(name, value):
+    if not isinstance(value, str):
+        raise ValueError(f"{name} = {value!r} must be a directory path (a str; '' = no output)")
+    return value
+
+
+@documented
+class FluidEngine(PluginEngine):
+    """The D3Q27 lattice Boltzmann fluid (:class:`rockscour.Fluid`, MRT of
+    Suga et al. 2015 or BGK, optional WALE LES) on a regular grid of
+    ``shape`` cells of size ``dx`` whose lower corner is at ``origin``::
+
+        O.engines = [ForceResetter(), BlockEngine(label='blocks'),
+                     FluidEngine(label='water', shape=(64, 32, 32), dx=1e-3, fluidDt=1e-4,
+                                 gravity=(0, 0, -9.81), boundaries={'z-': 'no_slip', 'z+': 'free_slip'}),
+                     NewtonIntegrator(gravity=(0, 0, -9.81), damping=0)]
+
+    The fluid is built from the attributes at the first run (or when
+    ``fluid`` is first read, e.g. to call ``water.fluid.initialise(...)`` or
+    ``set_solid``); a bad setting (tau <= 0.5, a Mach number above
+    ``maxMach``, an unknown boundary rule...) is refused then, naming the
+    attribute. From then on only ``vtkDir`` and ``vtkPeriod`` may change.
+    ``gravity`` acts on the fluid only; NewtonIntegrator has its own.
+
+    Time keeping: the fluid has its own time step ``fluidDt`` (or the one
+    ``uLattice`` and ``uRef`` choose). Each run advances it by
+    ``floor((O.time + O.dt - fluidTime) / fluidDt)`` lattice steps (none if
+    negative), so after a run its time lies within one fluidDt below YADE's
+    time at the end of the step, whatever O.dt (smaller or larger than
+    fluidDt) and iterPeriod; between runs it waits. ``dead`` pauses it
+    (revived, it catches up with O.time).
+
+    Output: with ``vtkDir`` and ``vtkPeriod`` > 0, a ParaView .vti file of
+    the fluid at every fluid time k x vtkPeriod (from the first run on, the
+    start included), indexed by ``<label or 'fluid'>.pvd`` in vtkDir;
+    nothing is written otherwise.
+
+    Refused with a message naming the fix: a moving block of a BlockEngine
+    in O.engines whose centroid is outside the grid box (fixed blocks, the
+    walls, may stick out), and a scene restored by O.load. A blow-up stops
+    the run at its step, naming O.iter, the lattice step and the cell.
+
+    No coupling yet: the fluid does not see the blocks and adds no force
+    to O.forces (``addsForces`` is False)."""
+
+    shape = Attribute(None, "grid size (nx, ny, nz); required", "cells", _cells)
+    dx = Attribute(None, "cell size; required", "m", positiveNumber)
+    origin = Attribute((0.0, 0.0, 0.0), "position of the grid's lower corner", "m", _vector)
+    nu = Attribute(1e-6, "kinematic viscosity (1e-6: water at 20 C)", "m^2/s", positiveNumber)
+    rho = Attribute(1000.0, "density", "kg/m^3", positiveNumber)
+    fluidDt = Attribute(None, "lattice Boltzmann time step; None: chosen by uLattice and uRef", "s",
+                        _optionalPositive)
+    uLattice = Attribute(None, "lattice velocity (e.g. 0.05) that uRef stands for, which sets "
+                         "fluidDt = uLattice dx / uRef; only without fluidDt", "", _optionalPositive)
+    uRef = Attribute(None, "physical reference velocity: with uLattice it sets fluidDt; with fluidDt its "
+                     "lattice Mach number is checked against maxMach", "m/s", _optionalPositive)
+    collision = Attribute("mrt", "collision model: 'mrt' (Suga et al. 2015) or 'bgk'", "", oneOf("mrt", "bgk"))
+    les = Attribute(False, "WALE subgrid (LES) model on", "", _flag)
+    cWale = Attribute(0.5, "WALE constant (les=True only)", "", nonNegativeNumber)
+    gravity = Attribute((0.0, 0.0, 0.0), "body acceleration of the fluid, any direction", "m/s^2", _vector)
+    boundaries = Attribute(None, "dict face -> rule, faces 'x-', 'x+', 'y-', 'y+', 'z-', 'z+' (missing "
+                           "faces, or None: periodic); rules 'periodic', 'no_slip', 'free_slip', "
+                           "('moving_wall', (ux, uy, uz) [m/s]), ('velocity_inlet', (ux, uy, uz) [m/s]), "
+                           "('pressure_outlet', p [Pa])", "", _faceRules)
+    maxMach = Attribute(0.1, "largest lattice Mach number accepted (at most 0.4)", "", positiveNumber)
+    vtkDir = Attribute("", "directory of the ParaView output; '': no output", "", _directory)
+    vtkPeriod = Attribute(0.0, "interval of the ParaView output in simulated time; 0: no output", "s",
+                          nonNegativeNumber)
+
+    def __init__(self, **kw):
+        PluginEngine.__init__(self, **kw)
+        self._fluid = None
+        self._builtFrom = {}        # attribute -> value the fluid was built from
+        self._series = None         # ParaView series being written, in self._seriesDir
+        self._seriesDir = None
+        self._lastOutputStep = None
+
+    def _attributeChanged(self, name):
+        if getattr(self, "_fluid", None) is None:
+            return
+        if name in _OUTPUT_ATTRIBUTES or self.__dict__[name] == self._builtFrom[name]:
+            return  # output: the next run writes with the new setting; the same value: nothing changes
+        # Keep the value the fluid was built from, so the attributes keep describing the fluid.
+        refused = self.__dict__[name]
+        self.__dict__[name] = self._builtFrom[name]
+        raise EngineError(f"{self.name}.{name} = {refused!r} refused: the fluid already exists (built at the "
+                          f"first run or when .fluid was read) with {name} = {self._builtFrom[name]!r}; only "
+                          f"{' and '.join(_OUTPUT_ATTRIBUTES)} may change now. Set {name} before the first "
+                          f"run, or build a new FluidEngine")
+
+    # -- what users call -------------------------------------------------
+    @property
+    def fluid(self):
+        """The rockscour Fluid behind the engine (built from the attributes on first access)."""
+        _core.use_kokkos_in_this_thread()  # read from O.run's thread too: this engine's run, or a PyRunner
+        if self._fluid is None:
+            self._build()
+        return self._fluid
+
+    @property
+    def fluidTime(self):
+        """Time of the fluid's current state [s] (0 before it is built)."""
+        return 0.0 if self._fluid is None else self._fluid.time
+
+    def velocity(self):
+        """Fluid velocity [m/s], shape (3, nz, ny, nx)."""
+        return self.fluid.velocity()
+
+    def density(self):
+        """Fluid density [kg/m^3], shape (nz, ny, nx)."""
+        return self.fluid.density()
+
+    # -- building the fluid ------------------------------------------------
+    def _build(self):
+        for required in ("shape", "dx"):
+            if getattr(self, required) is None:
+                raise EngineError(f"{self.name}.{required} is not set: give the grid as shape=(nx, ny, nz) "
+                                  f"cells and dx [m], e.g. FluidEngine(shape=(32, 32, 32), dx=1e-3, ...)")
+        values = {name: getattr(self, name) for name in attributes(type(self))
+                  if name not in _OUTPUT_ATTRIBUTES}
+        try:
+            fluid = Fluid(shape=values["shape"], dx=values["dx"], origin=values["origin"], nu=values["nu"],
+                          rho=values["rho"], dt=values["fluidDt"], u_lattice=values["uLattice"],
+                          u_ref=values["uRef"], collision=values["collision"], les=values["les"],
+                          c_wale=values["cWale"], gravity=values["gravity"], boundaries=values["boundaries"],
+                          max_mach=values["maxMach"])
+        except (ValueError, TypeError, RuntimeError) as e:
+            message = _NAME_PATTERN.sub(lambda m: _ENGINE_NAMES[m.group(1)], str(e))
+            if re.search(r"\bfaces?\b", message):
+                message = f"boundaries: {message}"
+            raise EngineError(f"{self.name} cannot build its fluid: {message}") from None
+        self._fluid, self._builtFrom = fluid, values
+
+    # -- one run in the scene loop -----------------------------------------
+    def _run(self):
+        fluid = self.fluid
+        self._checkBlocksInside()
+        behind = (O.time + O.dt - fluid.time) / fluid.dt
+        steps = max(int(math.floor(behind + _STEP_SLACK)), 0)
+        try:
+            self._advance(steps)
+        except _core.DivergenceError as e:
+            raise EngineError(f"{self.name} at O.iter = {O.iter} (O.time = {O.time:.6g} s): {e}") from None
+
+    def _advance(self, steps):
+        """``steps`` lattice steps, stopping to write the output that falls due on the way."""
+        lattice = self._fluid.lattice
+        target = lattice.steps + steps
+        due = self._nextOutputStep()
+        while due is not None and due <= target:
+            if due > lattice.steps:
+                self._fluid.run(due - lattice.steps)
+            self._writeOutput()
+            due = self._nextOutputStep()
+        if target > lattice.steps:
+            self._fluid.run(target - lattice.steps)
+
+    def _nextOutputStep(self):
+        """Lattice step of the next output at a fluid time k x vtkPeriod, or None without output."""
+        if not (self.vtkDir and self.vtkPeriod > 0):
+            return None
+        dt, period = self._fluid.dt, self.vtkPeriod
+        now = self._fluid.lattice.steps
+        first = now if self._lastOutputStep is None else max(now, self._lastOutputStep + 1)
+        k = math.ceil(first * dt / period - _STEP_SLACK)
+        return max(math.ceil(k * period / dt - _STEP_SLACK), first)
+
+    def _writeOutput(self):
+        if self._seriesDir != self.vtkDir:  # first output, or vtkDir changed: a new series there
+            self._series = _core.VtkImageSeries(self.vtkDir, self.label or "fluid")
+            self._seriesDir = self.vtkDir
+        _core.write_fluid_vtk(self._series, self._fluid.lattice, self._fluid.units, self._fluid.origin)
+        self._lastOutputStep = self._fluid.lattice.steps
+
+    # -- misuse ------------------------------------------------------------
+    def _checkBlocksInside(self):
+        """A moving block outside the grid would move through no fluid: refuse it."""
+        lower = np.array(self.origin)
+        upper = lower + np.array(self.shape) * self.dx
+        for engine in O.engines:
+            system = engine.system if isinstance(engine, BlockEngine) else None
+            if system is None:
+                continue
+            positions = system.positions
+            outside = np.flatnonzero(np.any((positions < lower) | (positions > upper), axis=1))
+            moving = [row for row in outside.tolist() if not system.is_fixed(row)]
+            if moving:
+                row = moving[0]
+                body = engine.blockIds[row]
+                x, y, z = positions[row]
+                raise EngineError(
+                    f"{self.name}: body {body} (a moving block of {engine.name}) is at "
+                    f"({x:.6g}, {y:.6g}, {z:.6g}) m, outside the fluid grid box "
+                    f"[{_point(lower)}, {_point(upper)}] m (origin + shape dx)"
+                    f"{f', and {len(moving) - 1} more' if len(moving) > 1 else ''}: enlarge {self.name}.shape "
+                    f"or move {self.name}.origin so the grid covers where the blocks go, or make the body "
+                    f"fixed (O.bodies[{body}].dynamic = False)")
+
+
+def _point(p):
+    return "(" + ", ".join(f"{v:.6g}" for v in p) + ")"
+
+
+__all__ = ["FluidEngine"]

@@ -1,0 +1,153 @@
+"""Polyhedral rock blocks as YADE bodies (importable inside YADE only).
+
+:func:`block` is to rockscour what ``utils.polyhedron`` is to YADE: a body
+with a YADE ``Polyhedra`` shape (so YADE's viewer and VTK exporters show it),
+its mass and inertia, and a :class:`BlockMat` carrying the joint law's
+parameters. :class:`~rockscour.block_engine.BlockEngine` gives such bodies
+their contacts; NewtonIntegrator moves them.
+"""
+import math
+
+import numpy as np
+import yade.utils as _yu
+import yade.wrapper as _yw
+from yade.minieigenHP import Vector3
+
+from . import _core
+from .blocks import box, box_wall_slabs, plane_slab
+from .yade_engine import Attribute, documented, setAttributes
+
+O = _yw.Omega()
+
+
+def _number(name, value):
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} = {value} must be a finite number")
+    return value
+
+
+@documented
+class BlockMat(_yw.Material):
+    """Material of polyhedral rock blocks: the joint law of Hart, Cundall &
+    Lemos (1988) as in 3DEC. Joint stiffnesses are per unit contact area;
+    cohesion and tensile strength are stresses, active once a joint is
+    bonded (BlockEngine.bondContacts()) and lost at its first failure. Two
+    materials in contact combine stiffnesses by the harmonic mean and
+    strengths by the weaker side. ``density`` [kg/m^3] is YADE's Material
+    attribute (default here 2600)."""
+
+    normalStiffness = Attribute(1e10, "joint normal stiffness jkn, per unit contact area", "Pa/m", _number)
+    shearStiffness = Attribute(1e10, "joint shear stiffness jks, per unit contact area", "Pa/m", _number)
+    frictionAngle = Attribute(math.radians(30), "joint friction angle phi", "rad", _number)
+    cohesion = Attribute(0.0, "cohesion c of bonded joints: shear strength at zero normal stress", "Pa", _number)
+    tensileStrength = Attribute(0.0, "tensile strength T of bonded joints", "Pa", _number)
+    normalDamping = Attribute(0.0, "normal dashpot as a fraction of critical damping (0: elastic impacts)",
+                              "-", _number)
+
+    _CORE_NAMES = {"density": "density", "normal_stiffness": "normalStiffness",
+                   "shear_stiffness": "shearStiffness", "friction_angle": "frictionAngle",
+                   "cohesion": "cohesion", "tensile_strength": "tensileStrength",
+                   "normal_damping": "normalDamping"}
+
+    def __init__(self, density=2600.0, label="", **kw):
+        _yw.Material.__init__(self, density=float(density), label=label)
+        setAttributes(self, kw)
+        self.coreParameters()  # refuses bad values now, not at the first step
+
+    def parameters(self):
+        """Keyword arguments of BlockSystem.add_material (not checked)."""
+        return {core: getattr(self, mine) for core, mine in self._CORE_NAMES.items()}
+
+    def coreParameters(self):
+        """:meth:`parameters`, checked: ValueError names the attribute and its limit."""
+        p = self.parameters()
+        try:
+            _core.BlockSystem().add_material(**p)
+        except ValueError as e:
+            message = str(e).split(": ", 1)[-1]
+            for core, mine in self._CORE_NAMES.items():
+                message = message.replace(core, mine)
+            raise ValueError(f"BlockMat {self.label!r}: {message}") from None
+        return p
+
+
+def defaultBlockMat():
+    """The BlockMat labelled 'rockscour-default' in O.materials, made if missing."""
+    for m in O.materials:
+        if isinstance(m, BlockMat) and m.label == "rockscour-default":
+            return m
+    m = BlockMat(label="rockscour-default")
+    O.materials.append(m)
+    return m
+
+
+def _blockMat(material):
+    if isinstance(material, (int, np.integer)) and material < 0:
+        return defaultBlockMat()
+    m = O.materials[material] if isinstance(material, (int, np.integer, str)) else material
+    if not isinstance(m, BlockMat):
+        raise TypeError(f"material = {material!r} is a {type(m).__name__}: blocks need a rockscour BlockMat "
+                        f"(O.materials.append(BlockMat(...)))")
+    return m
+
+
+def block(vertices=None, planes=None, material=-1, fixed=False, color=None, wire=False, highlight=False,
+          mask=1):
+    """A polyhedral rock block body, from its corners or its face planes.
+
+    :param vertices: corners (k, 3) [m], world coordinates; the block is their convex hull.
+    :param planes: or ``(normals (k, 3), distances (k,))``: faces n . x <= d [m], world coordinates.
+    :param material: a BlockMat, its index or label in O.materials; -1: :func:`defaultBlockMat`.
+    :param fixed: a wall (blocked in all six degrees of freedom).
+    :param color, wire, highlight: YADE display of the Polyhedra shape.
+    :param mask: YADE's body mask (BlockEngine.mask selects bodies by it).
+
+    Open, non-convex or degenerate input is refused, naming the culprit. The
+    body's position is the centroid and its orientation the principal axes,
+    as YADE's own ``utils.polyhedron`` does."""
+    if (vertices is None) == (planes is None):
+        raise TypeError("block(): give either vertices or planes")
+    if vertices is not None:
+        shape = _core.ConvexBlock.from_vertices(np.asarray(vertices, dtype=float))
+    else:
+        normals, distances = planes
+        shape = _core.ConvexBlock.from_planes(np.asarray(normals, dtype=float), list(map(float, distances)))
+    return _bodyOf(shape, _blockMat(material), fixed, color, wire, highlight, mask)
+
+
+def boxBlock(center, extents, material=-1, fixed=False, **kw):
+    """A rectangular block with edges along x, y, z: ``extents`` full sizes
+    (a, b, c) [m], centred at ``center`` [m]. Other arguments as :func:`block`."""
+    return _bodyOf(box(*extents, centre=center), _blockMat(material), fixed, **kw)
+
+
+def planeWall(point, normal, extent, thickness=None, material=-1, **kw):
+    """A fixed square slab whose top face lies in the plane through ``point``
+    [m] with outward ``normal``: side ``extent`` [m], ``thickness`` [m]
+    (default extent / 10). Other arguments as :func:`block`."""
+    return _bodyOf(plane_slab(point, normal, extent, thickness), _blockMat(material), True, **kw)
+
+
+def boxWalls(lo, hi, thickness, lid=False, material=-1, **kw):
+    """Fixed walls around the box [lo, hi] [m]: floor, four sides (and a lid),
+    each ``thickness`` [m] thick, outside the box. Returns a list of bodies."""
+    return [_bodyOf(s, _blockMat(material), True, **kw) for s in box_wall_slabs(lo, hi, thickness, lid)]
+
+
+def _bodyOf(shape, mat, fixed, color=None, wire=False, highlight=False, mask=1):
+    b = _yw.Body()
+    b.shape = _yw.Polyhedra(v=[Vector3(*v) for v in shape.vertices], color=color or _yu.randomColor(),
+                            wire=wire, highlight=highlight)
+    # YADE's Polyhedra frame (its centroid and principal axes) is the body
+    # frame, as in utils.polyhedron; so are its volume and inertia (they
+    # agree with the ConvexBlock's to round-off, tested).
+    _yu._commonBodySetup(b, b.shape.GetVolume(), b.shape.GetInertia(), mat, pos=b.shape.GetCentroid(),
+                         noBound=True, fixed=fixed)
+    b.aspherical = True
+    b.state.ori = b.shape.GetOri()
+    b.mask = mask
+    return b
+
+
+__all__ = ["BlockMat", "defaultBlockMat", "block", "boxBlock", "planeWall", "boxWalls"]

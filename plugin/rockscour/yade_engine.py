@@ -1,0 +1,173 @@
+"""What rockscour's YADE engines share (importable inside YADE only).
+
+An engine is a Python subclass of YADE's ``PyRunner``, so it is a real YADE
+Engine in ``O.engines`` with its ``label``, ``iterPeriod`` and ``dead``. YADE
+does not call a Python ``action()``; it runs the ``command`` string, which
+calls back into the engine through a registry keyed by a unique string.
+
+Attributes are :class:`Attribute` descriptors: a unit, a default and a
+check, listed in the class help in YADE's ``name(=default)`` style.
+"""
+import uuid
+import weakref
+
+import yade.wrapper as _yw
+
+from . import _core
+
+O = _yw.Omega()
+
+# Engines by key; weak, so an engine dropped from O.engines is freed.
+_ENGINES = weakref.WeakValueDictionary()
+
+
+class EngineError(RuntimeError):
+    """A rockscour engine refused the scene: the message names what to change."""
+
+
+class Attribute:
+    """A documented engine or material attribute: ``doc``, ``unit``,
+    ``default``; ``check(name, value)`` returns the value to store or raises
+    ValueError naming the limit."""
+
+    def __init__(self, default, doc, unit="", check=None):
+        self.default, self.unit, self.check = default, unit, check
+        self.__doc__ = f"{doc}{f' [{unit}]' if unit else ''} (default {default!r})"
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return obj.__dict__.get(self.name, self.default)
+
+    def __set__(self, obj, value):
+        if self.check is not None:
+            value = self.check(f"{type(obj).__name__}.{self.name}", value)
+        obj.__dict__[self.name] = value
+        changed = getattr(obj, "_attributeChanged", None)
+        if changed is not None:
+            changed(self.name)
+
+
+def attributes(cls):
+    """The Attribute descriptors of a class and its bases, by name."""
+    found = {}
+    for klass in reversed(cls.__mro__):
+        found.update({k: v for k, v in vars(klass).items() if isinstance(v, Attribute)})
+    return found
+
+
+def documented(cls):
+    """Class decorator: append the attribute list, YADE style, to the help."""
+    lines = [f"{name}(={a.default!r})\n    {a.__doc__}" for name, a in attributes(cls).items()]
+    cls.__doc__ = (cls.__doc__ or "").rstrip() + "\n\nAttributes:\n\n" + "\n".join(lines) + "\n"
+    return cls
+
+
+def setAttributes(obj, kw):
+    """Set keyword arguments that are Attributes of ``obj``; refuse others."""
+    known = attributes(type(obj))
+    for name, value in kw.items():
+        if name not in known:
+            raise TypeError(f"{type(obj).__name__} has no attribute {name!r}; its attributes are "
+                            f"{', '.join(sorted(known))} (and YADE's label, dead, iterPeriod)")
+        setattr(obj, name, value)
+
+
+# Checks usable as Attribute(check=...).
+def positiveNumber(name, value):
+    value = float(value)
+    if not value > 0 or value == float("inf"):
+        raise ValueError(f"{name} = {value} must be a finite number > 0")
+    return value
+
+
+def nonNegativeNumber(name, value):
+    value = float(value)
+    if not value >= 0 or value == float("inf"):
+        raise ValueError(f"{name} = {value} must be a finite number >= 0")
+    return value
+
+
+def oneOf(*choices):
+    def check(name, value):
+        if value not in choices:
+            raise ValueError(f"{name} = {value!r} must be one of {', '.join(map(repr, choices))}")
+        return value
+    return check
+
+
+_RESTORED = (
+    "a rockscour engine was restored by O.load/O.loadTmp (or copied): YADE saves only its PyRunner part, not "
+    "the plugin's state (block shapes, contact history, fluid populations), so the saved scene cannot be "
+    "resumed. O.save/O.load of scenes with rockscour engines is not supported: rebuild the scene with its "
+    "script (save positions and velocities with your own recorder if you need to restart from them)")
+
+_YADE_KEYWORDS = ("label", "dead", "iterPeriod", "ompThreads")
+
+
+class PluginEngine(_yw.PyRunner):
+    """Base of rockscour's engines: registers itself and dispatches YADE's
+    PyRunner call to :meth:`_run`. Subclasses set ``addsForces`` when they add
+    forces that NewtonIntegrator must integrate in the same step."""
+
+    addsForces = False
+
+    def __init__(self, **kw):
+        yadeKw = {k: kw.pop(k) for k in _YADE_KEYWORDS if k in kw}
+        yadeKw.setdefault("iterPeriod", 1)
+        yadeKw["initRun"] = True  # a PeriodicEngine skips its first step otherwise
+        self._key = uuid.uuid4().hex
+        _yw.PyRunner.__init__(self, command=f"import rockscour.yade_engine as _rs; _rs.dispatch({self._key!r})",
+                              **yadeKw)
+        _ENGINES[self._key] = self
+        self._placeChecked = None
+        setAttributes(self, kw)
+
+    @property
+    def name(self):
+        return f"{type(self).__name__} {self.label!r}" if self.label else type(self).__name__
+
+    def _checkPlace(self):
+        """Refuse a scene whose engine list would give wrong forces; cheap
+        when O.engines did not change since the last call."""
+        engines = O.engines
+        # Compared by identity; the list is kept so that no id can be reused.
+        last = self._placeChecked
+        if last is not None and len(last) == len(engines) and all(a is b for a, b in zip(engines, last)):
+            return
+        mine = next((i for i, e in enumerate(engines) if e is self), None)
+        if mine is None:  # the PyRunner that called is a copy of this engine
+            raise EngineError(_RESTORED)
+        if self.addsForces:
+            kinds = [type(e).__name__ for e in engines]
+            resetters = [i for i, k in enumerate(kinds) if k == "ForceResetter"]
+            newtons = [i for i, k in enumerate(kinds) if k == "NewtonIntegrator"]
+            order = f"O.engines = [ForceResetter(), ..., {type(self).__name__}(), ..., NewtonIntegrator()]"
+            if not resetters or resetters[0] > mine:
+                raise EngineError(f"{self.name} adds forces to O.forces, so a ForceResetter must come before it "
+                                  f"in O.engines (else forces pile up from step to step): {order}")
+            if any(i < mine for i in newtons):
+                raise EngineError(f"{self.name} comes after NewtonIntegrator in O.engines: the forces it adds "
+                                  f"would be wiped by ForceResetter before NewtonIntegrator uses them. "
+                                  f"Put it before: {order}")
+            self._checkEngines(engines)
+        self._placeChecked = engines
+
+    def _checkEngines(self, engines):
+        """Subclass hook: refuse other engines that conflict with this one."""
+
+    def _run(self):
+        raise NotImplementedError
+
+
+def dispatch(key):
+    """Called by the engine's PyRunner command at every run."""
+    engine = _ENGINES.get(key)
+    if engine is None:
+        raise EngineError(_RESTORED)
+    _core.use_kokkos_in_this_thread()  # O.run steps engines in a thread of its own
+    engine._checkPlace()
+    engine._run()
