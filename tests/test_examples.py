@@ -20,3 +20,42 @@ def test_inclined_film_example():
         listed = re.findall(r'file="([^"]+)"', f.read())
     assert len(listed) >= 2
     assert all(os.path.exists(os.path.join(os.path.dirname(pvd), name)) for name in listed)
+
+
+def test_yade_rock_blocks_example(tmp_path):
+    """The YADE example: blocks settle in a box; at rest the walls carry
+    their weight; YADE's VTKExporter wrote the Polyhedra."""
+    import shutil
+    if shutil.which("yade") is None:
+        import pytest
+        pytest.skip("YADE not installed")
+    script = os.path.join(REPO, "examples", "yade_rock_blocks.py")
+    run = subprocess.run(["yade", "-n", "-x", script, str(tmp_path)], capture_output=True, text=True, timeout=600,
+                         cwd=tmp_path)
+    print(run.stdout[-1500:])
+    ratio = float(re.search(r"ratio (\S+)", run.stdout).group(1))
+    assert abs(ratio - 1) < 0.03, run.stdout[-3000:] + run.stderr[-3000:]
+    assert len(list(tmp_path.glob("blocks-polyhedra-*.vtk"))) >= 10
+
+
+def test_readme_yade_script_runs(tmp_path):
+    """README's YADE script, as printed there, runs in YADE: the cube rests
+    on the floor carrying its weight."""
+    import shutil
+    if shutil.which("yade") is None:
+        import pytest
+        pytest.skip("YADE not installed")
+    with open(os.path.join(REPO, "README.md")) as f:
+        readme = f.read()
+    section = readme[readme.index("## In a YADE script"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    code += "\nprint('REST', O.bodies[cube].state.pos[2], -O.forces.f(0)[2] / (O.bodies[cube].state.mass * 9.81))\n"
+    script = tmp_path / "readme.py"
+    script.write_text(code)
+    run = subprocess.run(["yade", "-n", "-x", str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    print(run.stdout[-800:])
+    rest = re.search(r"REST (\S+) (\S+)", run.stdout)
+    assert rest, run.stdout[-3000:] + run.stderr[-3000:]
+    z, carried = float(rest.group(1)), float(rest.group(2))
+    assert abs(z - 0.05) < 1e-3  # resting on the floor (overlap m g / (jkn A) = 2.6e-6 m)
+    assert carried > 0.999  # the floor carries at least the cube (the other block too once it landed)

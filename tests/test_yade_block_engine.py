@@ -122,9 +122,8 @@ def test_sliding_block_yade_vs_standalone(tmp_path):
     print(f"sliding 1 s, {r['steps']} steps: travelled {r['travel']:.6f} m (core) {r['travel_yade']:.6f} m (YADE), "
           f"analytic {r['exact']:.6f}; YADE vs core max {r['diff']:.2e} m, {r['angle']:.2e} rad; core vs analytic "
           f"{model_error:.2e} m")
-    # both drivers give one trajectory: their difference is far below the model's own error
-    assert r["diff"] < 0.1 * model_error and r["diff"] < 2e-5 * r["travel"]
-    assert r["angle"] < 1e-4
+    # both drivers give one trajectory, to round-off
+    assert r["diff"] < 1e-9 and r["angle"] < 1e-6
     assert abs(r["travel_yade"] - r["exact"]) < model_error + 2e-5 * r["travel"]
 
 
