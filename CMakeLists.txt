@@ -67,6 +67,12 @@ set(ROCKSCOUR_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/plugin/rockscour" CACHE PA
 if(ROCKSCOUR_BINDING_SOURCES)
   pybind11_add_module(_core ${ROCKSCOUR_BINDING_SOURCES})
   target_link_libraries(_core PRIVATE rockscour_core)
+  # Boost.Python (Debian libboost-python1.74-dev): YADE's State vectors are
+  # Boost.Python objects; reading the Eigen values they hold directly is 3x
+  # cheaper than through Python (measured, bench/yade_mode.py).
+  find_library(BOOST_PYTHON_LIBRARY
+    NAMES boost_python${Python_VERSION_MAJOR}${Python_VERSION_MINOR} boost_python311 boost_python3 REQUIRED)
+  target_link_libraries(_core PRIVATE ${BOOST_PYTHON_LIBRARY})
   set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ROCKSCOUR_MODULE_DIR}")
   foreach(_cfg IN ITEMS Debug Release RelWithDebInfo MinSizeRel)
     string(TOUPPER ${_cfg} _CFG)

@@ -18,6 +18,7 @@ PY=/usr/bin/python3
 QUICK=()
 PEER=()
 ONLY="throughput,time_vs_error,stability_map,specialisation,dem_contact_solvers,dem_collider,dem_sliding,dem_pile"
+command -v yade >/dev/null && ONLY="$ONLY,yade_mode"  # YADE mode vs standalone core: needs Debian's yade
 
 while [ $# -gt 0 ]; do
     case "$1" in

@@ -345,3 +345,27 @@ def test_two_threads_give_the_same_pile(tmp_path):
     print(f"threads {one['threads']} and {two['threads']}: identical = {one['p'] == two['p']}")
     assert one["threads"] == 1 and two["threads"] == 2
     assert one["p"] == two["p"] and one["q"] == two["q"]
+
+
+def test_importable_in_yade_batch_and_the_interactive_shell(tmp_path):
+    """yade-batch runs a parameter table of block scripts; the interactive
+    shell (commands on stdin) imports the engines too."""
+    import subprocess
+    (tmp_path / "table.txt").write_text("description friction\nlow 20\nhigh 40\n")
+    (tmp_path / "job.py").write_text(
+        "from yade import utils\nutils.readParamsFromTable(friction=30)\nfrom yade.params.table import friction\n"
+        "import math\nfrom rockscour import *\n"
+        "O.materials.append(BlockMat(label='rock', frictionAngle=math.radians(friction)))\n"
+        "O.bodies.append([planeWall((0, 0, 0), (0, 0, 1), 4.0, material='rock'),"
+        " boxBlock((0, 0, 0.5), (1, 1, 1), material='rock')])\n"
+        "O.engines = [ForceResetter(), BlockEngine(label='blocks'), NewtonIntegrator(gravity=(0, 0, -9.81))]\n"
+        "O.dt = 0.5 * blocks.criticalDt()\nO.run(100, True)\nprint('BATCH', friction, blocks.contactCount)\n")
+    subprocess.run(["yade-batch", "-j1", "--disable-pynotify", "table.txt", "job.py"], cwd=tmp_path,
+                   capture_output=True, text=True, timeout=300)
+    logs = {name: (tmp_path / f"job.py.{name}.log").read_text() for name in ("low", "high")}
+    print({k: [l for l in v.splitlines() if l.startswith("BATCH")] for k, v in logs.items()})
+    assert "BATCH 20 1" in logs["low"] and "BATCH 40 1" in logs["high"]
+    shell = subprocess.run(["yade", "-n"], input="from rockscour import *\nprint('SHELL', BlockEngine.__name__, "
+                           "FluidEngine.__name__)\nexit()\n", capture_output=True, text=True, timeout=120,
+                           cwd=tmp_path)
+    assert "SHELL BlockEngine FluidEngine" in shell.stdout, shell.stdout[-2000:] + shell.stderr[-2000:]

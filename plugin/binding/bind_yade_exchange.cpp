@@ -4,10 +4,17 @@
 // differ by a fixed offset c and turn q0 per block: centroid = P + Q c,
 // orientation = Q q0. Doing this here rather than in numpy keeps the fixed
 // cost of a step small for scenes of a few blocks.
+//
+// The states are read from YADE's State objects: `pos`, `ori`, `vel`,
+// `angVel` are Boost.Python objects of YADE's minieigen holding Eigen values
+// (YADE is built with Real = double), which Boost.Python's converter registry
+// (shared with YADE through libboost_python) hands over as C++ references.
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <boost/python/converter/from_python.hpp>
+#include <boost/python/converter/registered.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
@@ -21,14 +28,23 @@ namespace {
 
 using Rows = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-template <int N>
-Eigen::Matrix<double, N, 1> fromTuple(PyObject* tuple, const char* what) {
-  if (!PyTuple_Check(tuple) || PyTuple_GET_SIZE(tuple) != N)
-    throw std::invalid_argument(std::string(what) + " must be a tuple of " + std::to_string(N) + " numbers");
-  Eigen::Matrix<double, N, 1> v;
-  for (int k = 0; k < N; ++k) v[k] = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, k));
-  if (PyErr_Occurred()) throw py::error_already_set();
-  return v;
+// Copy of the Eigen value a Boost.Python object holds (a minieigen Vector3 or
+// Quaternion), read from attribute `name` of a YADE State.
+template <class T>
+T heldValue(PyObject* state, PyObject* name) {
+  PyObject* value = PyObject_GetAttr(state, name);
+  if (!value) throw py::error_already_set();
+  void* held = boost::python::converter::get_lvalue_from_python(
+      value, boost::python::converter::registered<T>::converters);
+  if (!held) {
+    Py_DECREF(value);
+    PyErr_Clear();
+    throw std::invalid_argument(std::string("exchange: State.") + PyUnicode_AsUTF8(name) +
+                                " is not a YADE (double) minieigen value");
+  }
+  const T copy = *static_cast<const T*>(held);
+  Py_DECREF(value);
+  return copy;
 }
 
 py::tuple exchange(BlockSystem& system, const py::list& states, const Rows& offsets, const Rows& turns,
@@ -37,18 +53,15 @@ py::tuple exchange(BlockSystem& system, const py::list& states, const Rows& offs
   if (py::ssize_t(py::len(states)) != n || offsets.shape(0) != n || turns.shape(0) != n || offsets.ndim() != 2 ||
       offsets.shape(1) != 3 || turns.ndim() != 2 || turns.shape(1) != 4)
     throw std::invalid_argument("exchange: states, offsets (n, 3) and turns (n, 4) must have one row per block");
+  static const py::str pos("pos"), ori("ori"), vel("vel"), angVel("angVel");
   std::vector<Eigen::Vector3d> origin(n), centroid(n), velocity(n), angular(n);
   std::vector<Eigen::Quaterniond> orientation(n);
   for (py::ssize_t b = 0; b < n; ++b) {
-    // (pos, ori (w, x, y, z), vel, angVel) of YADE's State, as tuples
-    PyObject* row = PyList_GET_ITEM(states.ptr(), b);
-    if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 4)
-      throw std::invalid_argument("exchange: each state must be (pos, ori, vel, angVel)");
-    origin[b] = fromTuple<3>(PyTuple_GET_ITEM(row, 0), "pos");
-    const Eigen::Vector4d q = fromTuple<4>(PyTuple_GET_ITEM(row, 1), "ori");
-    const Eigen::Quaterniond bodyToWorld(q[0], q[1], q[2], q[3]);
-    const Eigen::Vector3d v = fromTuple<3>(PyTuple_GET_ITEM(row, 2), "vel");
-    angular[b] = fromTuple<3>(PyTuple_GET_ITEM(row, 3), "angVel");
+    PyObject* state = PyList_GET_ITEM(states.ptr(), b);
+    origin[b] = heldValue<Eigen::Vector3d>(state, pos.ptr());
+    const Eigen::Quaterniond bodyToWorld = heldValue<Eigen::Quaterniond>(state, ori.ptr());
+    const Eigen::Vector3d v = heldValue<Eigen::Vector3d>(state, vel.ptr());
+    angular[b] = heldValue<Eigen::Vector3d>(state, angVel.ptr());
     const Eigen::Vector3d c(offsets.at(b, 0), offsets.at(b, 1), offsets.at(b, 2));
     const Eigen::Quaterniond q0(turns.at(b, 0), turns.at(b, 1), turns.at(b, 2), turns.at(b, 3));
     centroid[b] = origin[b] + bodyToWorld.normalized() * c;
@@ -78,7 +91,7 @@ void bindYadeExchange(py::module_& m) {
   m.def("exchange_body_loads", &exchange, py::arg("system"), py::arg("states"), py::arg("offsets"),
         py::arg("turns"), py::arg("elapsed"), py::arg("step"),
         "For an outside integrator whose body frames are not the blocks' principal frames (YADE): impose the "
-        "states [(pos, ori (w, x, y, z), vel, angVel), ...] of the body origins, one per block, with each "
+        "states of the body origins, read from YADE State objects (pos, ori, vel, angVel), one per block, with each "
         "block's centroid `offsets` (n, 3) [m] and frame `turns` (n, 4) in its body frame; compute the contact "
         "forces (BlockSystem.compute_contact_forces(elapsed); step numbers the outside loop's step in error messages) and return (rows, forces, torques) of the "
         "blocks with a load, torques about the body origins [N, N m].");

@@ -15,16 +15,9 @@ import yade.wrapper as _yw
 from . import _core
 from .blocks import quaternion_product, rotate
 from .yade_blocks import BlockMat
-from .yade_engine import Attribute, EngineError, PluginEngine, documented, oneOf
+from .yade_engine import Attribute, EngineError, PluginEngine, documented, finiteNumber, oneOf
 
 O = _yw.Omega()
-
-
-def _margin(name, value):
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{name} = {value} must be a finite number [m] (< 0: chosen from the blocks)")
-    return value
 
 
 def _mask(name, value):
@@ -63,7 +56,7 @@ class BlockEngine(PluginEngine):
 
     addsForces = True
     verletMargin = Attribute(-1.0, "collider skin; < 0: 0.1 x the mean bounding radius of the moving blocks",
-                             "m", _margin)
+                             "m", finiteNumber)
     solver = Attribute("dedicated", "overlap LP solver: 'dedicated' (vertex walk) or 'glpk' (the reference, "
                        "one thread)", "", oneOf("dedicated", "glpk"))
     mask = Attribute(0, "bodies handled: those with (b.mask & mask) != 0; 0: every block body", "", _mask)
@@ -77,9 +70,10 @@ class BlockEngine(PluginEngine):
         self._ids, self._bodies, self._states, self._dynamic = [], [], [], []
         self._offset = np.zeros((0, 3))        # centroid in YADE's body frame [m]
         self._turn = np.zeros((0, 4))          # YADE's body frame -> the core's principal frame
-        self._scanned = 0                      # bodies in O.bodies already scanned
+        self._scanned = 0                      # len(O.bodies) at the last scan
+        self._live = 0                         # bodies alive in O.bodies then
         self._materials = {}                   # id(BlockMat) -> (index, BlockMat, parameters)
-        self._shapes = {}                      # vertex bytes -> shape index
+        self._shapes = {}                      # vertex bytes -> (shape index, offset, turn)
         self._dt = None
         self._lastTime = None
 
@@ -141,11 +135,9 @@ class BlockEngine(PluginEngine):
         self._syncMaterials()
         if fresh or O.dt != self._dt:
             self._syncTimeStep()
-        states = [(s.pos.__getinitargs__(), s.ori.__getinitargs__(), s.vel.__getinitargs__(),
-                   s.angVel.__getinitargs__()) for s in self._states]
         elapsed = 0.0 if self._lastTime is None else max(O.time - self._lastTime, 0.0)
         try:
-            rows, forces, torques = _core.exchange_body_loads(self._system, states, self._offset, self._turn,
+            rows, forces, torques = _core.exchange_body_loads(self._system, self._states, self._offset, self._turn,
                                                               elapsed, O.iter)
         except (_core.BlockDivergenceError, RuntimeError, ValueError) as e:
             raise EngineError(f"{self.name} at O.iter = {O.iter}: {self._inBodyIds(str(e))}") from None
@@ -166,50 +158,71 @@ class BlockEngine(PluginEngine):
 
     # -- keeping the core in step with O.bodies ------------------------------
     def _syncBodies(self):
-        """Take in new block bodies and drop erased ones; True when the set changed."""
+        """Take in new block bodies and drop erased ones; True when the set changed.
+
+        Cheap when nothing changed: YADE appends bodies at the end (len(O.bodies)
+        grows) and erasing leaves a None slot, so the count of live bodies
+        tells whether any was erased or inserted into an old slot (insertAtId);
+        only then are the slots looked at one by one. (An erase and an
+        insertAtId into the same slot between two runs go unnoticed.)"""
         bodies = O.bodies
-        current = [bodies[i] for i in self._ids]
+        live = sum(1 for _ in bodies)
         changed = False
-        if None in current:
-            gone = [row for row, b in enumerate(current) if b is None]
-            self._system.remove_blocks(gone)
-            keep = [row for row, b in enumerate(current) if b is not None]
-            for name in ("_ids", "_bodies", "_states", "_dynamic"):
-                setattr(self, name, [getattr(self, name)[r] for r in keep])
-            self._offset, self._turn = self._offset[keep], self._turn[keep]
-            current = self._bodies
-            changed = True
-        dynamic = [b.dynamic for b in current]
+        if live == self._live + len(bodies) - self._scanned:
+            candidates = range(self._scanned, len(bodies))
+        else:
+            changed = self._dropErased(bodies)
+            candidates = range(len(bodies))
+        dynamic = [b.dynamic for b in self._bodies]
         if dynamic != self._dynamic:
             for row in (r for r, (now, was) in enumerate(zip(dynamic, self._dynamic)) if now != was):
                 self._system.set_fixed(row, not dynamic[row])
             self._dynamic = dynamic
             changed = True
-        if len(bodies) != self._scanned:
-            changed |= self._takeIn(bodies, range(self._scanned, len(bodies)))
-            self._scanned = len(bodies)
+        if candidates:
+            changed |= self._takeIn(bodies, candidates)
+        self._scanned, self._live = len(bodies), live
         return changed
 
+    def _dropErased(self, bodies):
+        current = [bodies[i] for i in self._ids]
+        keep = [row for row, (now, mine) in enumerate(zip(current, self._bodies)) if now is mine]
+        if len(keep) == len(current):
+            return False
+        self._system.remove_blocks(sorted(set(range(len(current))) - set(keep)))
+        for name in ("_ids", "_bodies", "_states", "_dynamic"):
+            setattr(self, name, [getattr(self, name)[r] for r in keep])
+        self._offset, self._turn = self._offset[keep], self._turn[keep]
+        return True
+
     def _takeIn(self, bodies, candidates):
-        added = False
-        for i in candidates:
-            b = bodies[i]
-            if b is None or (self.mask and not (b.mask & self.mask)):
-                continue
-            polyhedral, blockMat = isinstance(b.shape, _yw.Polyhedra), isinstance(b.mat, BlockMat)
-            if not (polyhedral or blockMat):
-                continue  # a sphere, a facet...: YADE's own engines handle it
-            if not polyhedral:
-                raise EngineError(f"{self.name}: body {i} has a BlockMat but a {type(b.shape).__name__} shape: "
-                                  f"blocks need a Polyhedra shape (make them with rockscour.block(...)), or give "
-                                  f"the body another material or a mask outside {self.name}.mask")
-            if not blockMat:
-                raise EngineError(f"{self.name}: body {i} has a Polyhedra shape but a {type(b.mat).__name__} "
-                                  f"material: give it a rockscour BlockMat (block(..., material=BlockMat(...))), "
-                                  f"or a mask outside {self.name}.mask")
-            self._addBlock(i, b)
-            added = True
-        return added
+        offsets, turns = [self._offset], [self._turn]
+        tracked = set(self._ids)
+        try:
+            for i in candidates:
+                b = bodies[i]
+                if b is None or i in tracked or (self.mask and not (b.mask & self.mask)):
+                    continue
+                self._refuseMismatch(i, b)
+                if isinstance(b.shape, _yw.Polyhedra):  # with a BlockMat: a block
+                    offset, turn = self._addBlock(i, b)
+                    offsets.append(offset[None])
+                    turns.append(turn[None])
+        finally:  # the blocks added before a refused body stay consistent
+            self._offset, self._turn = np.vstack(offsets), np.vstack(turns)
+        return len(offsets) > 1
+
+    def _refuseMismatch(self, i, b):
+        """Polyhedra and BlockMat go together; bodies with neither (spheres, facets...) are YADE's."""
+        polyhedral, blockMat = isinstance(b.shape, _yw.Polyhedra), isinstance(b.mat, BlockMat)
+        if blockMat and not polyhedral:
+            raise EngineError(f"{self.name}: body {i} has a BlockMat but a {type(b.shape).__name__} shape: "
+                              f"blocks need a Polyhedra shape (make them with rockscour.block(...)), or give "
+                              f"the body another material or a mask outside {self.name}.mask")
+        if polyhedral and not blockMat:
+            raise EngineError(f"{self.name}: body {i} has a Polyhedra shape but a {type(b.mat).__name__} "
+                              f"material: give it a rockscour BlockMat (block(..., material=BlockMat(...))), "
+                              f"or a mask outside {self.name}.mask")
 
     def _addBlock(self, i, b):
         if self._system is None:
@@ -217,23 +230,22 @@ class BlockEngine(PluginEngine):
                                              verlet_margin=self.verletMargin, solver=self.solver)
         vertices = np.array([v.__getinitargs__() for v in b.shape.v], dtype=float)
         key = vertices.tobytes()
-        shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
-        if key not in self._shapes:
-            self._shapes[key] = self._system.add_shape(shape)
-        offset, turn = self._system.defined_pose(shape)
+        if key not in self._shapes:  # a pile of equal blocks shares one shape
+            shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
+            self._shapes[key] = (self._system.add_shape(shape), *self._system.defined_pose(shape))
+        index, offset, turn = self._shapes[key]
         s = b.state
         pos, ori = np.array(s.pos.__getinitargs__()), np.array(s.ori.__getinitargs__())
         angVel = np.array(s.angVel.__getinitargs__())
         centroid = pos + rotate(ori, offset)
-        self._system.add_block(self._shapes[key], self._materialIndex(b.mat), centroid,
+        self._system.add_block(index, self._materialIndex(b.mat), centroid,
                                quaternion_product(ori, turn), np.array(s.vel.__getinitargs__())
                                + np.cross(angVel, centroid - pos), angVel, not b.dynamic)
         self._ids.append(i)
         self._bodies.append(b)
         self._states.append(s)
         self._dynamic.append(b.dynamic)
-        self._offset = np.vstack([self._offset, offset])
-        self._turn = np.vstack([self._turn, turn])
+        return np.asarray(offset), np.asarray(turn)
 
     def _materialIndex(self, mat):
         if id(mat) not in self._materials:

@@ -15,16 +15,9 @@ from yade.minieigenHP import Vector3
 
 from . import _core
 from .blocks import box, box_wall_slabs, plane_slab
-from .yade_engine import Attribute, documented, setAttributes
+from .yade_engine import Attribute, documented, finiteNumber, setAttributes
 
 O = _yw.Omega()
-
-
-def _number(name, value):
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} = {value} must be a finite number")
-    return value
 
 
 @documented
@@ -37,13 +30,13 @@ class BlockMat(_yw.Material):
     strengths by the weaker side. ``density`` [kg/m^3] is YADE's Material
     attribute (default here 2600)."""
 
-    normalStiffness = Attribute(1e10, "joint normal stiffness jkn, per unit contact area", "Pa/m", _number)
-    shearStiffness = Attribute(1e10, "joint shear stiffness jks, per unit contact area", "Pa/m", _number)
-    frictionAngle = Attribute(math.radians(30), "joint friction angle phi", "rad", _number)
-    cohesion = Attribute(0.0, "cohesion c of bonded joints: shear strength at zero normal stress", "Pa", _number)
-    tensileStrength = Attribute(0.0, "tensile strength T of bonded joints", "Pa", _number)
+    normalStiffness = Attribute(1e10, "joint normal stiffness jkn, per unit contact area", "Pa/m", finiteNumber)
+    shearStiffness = Attribute(1e10, "joint shear stiffness jks, per unit contact area", "Pa/m", finiteNumber)
+    frictionAngle = Attribute(math.radians(30), "joint friction angle phi", "rad", finiteNumber)
+    cohesion = Attribute(0.0, "cohesion c of bonded joints: shear strength at zero normal stress", "Pa", finiteNumber)
+    tensileStrength = Attribute(0.0, "tensile strength T of bonded joints", "Pa", finiteNumber)
     normalDamping = Attribute(0.0, "normal dashpot as a fraction of critical damping (0: elastic impacts)",
-                              "-", _number)
+                              "-", finiteNumber)
 
     _CORE_NAMES = {"density": "density", "normal_stiffness": "normalStiffness",
                    "shear_stiffness": "shearStiffness", "friction_angle": "frictionAngle",

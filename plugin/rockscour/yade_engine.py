@@ -8,6 +8,7 @@ calls back into the engine through a registry keyed by a unique string.
 Attributes are :class:`Attribute` descriptors: a unit, a default and a
 check, listed in the class help in YADE's ``name(=default)`` style.
 """
+import math
 import uuid
 import weakref
 
@@ -77,6 +78,13 @@ def setAttributes(obj, kw):
 
 
 # Checks usable as Attribute(check=...).
+def finiteNumber(name, value):
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} = {value} must be a finite number")
+    return value
+
+
 def positiveNumber(name, value):
     value = float(value)
     if not value > 0 or value == float("inf"):
