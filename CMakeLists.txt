@@ -68,8 +68,9 @@ if(ROCKSCOUR_BINDING_SOURCES)
   pybind11_add_module(_core ${ROCKSCOUR_BINDING_SOURCES})
   target_link_libraries(_core PRIVATE rockscour_core)
   # Boost.Python (Debian libboost-python1.74-dev): YADE's State vectors are
-  # Boost.Python objects; reading the Eigen values they hold directly is 3x
-  # cheaper than through Python (measured, bench/yade_mode.py).
+  # Boost.Python objects; BlockEngine reads the Eigen values they hold directly
+  # instead of through Python (bench/yade_mode.py: YADE mode on 2 threads at
+  # 1000 blocks went from 1.62-1.89x to 1.40-1.47x the standalone time).
   find_library(BOOST_PYTHON_LIBRARY
     NAMES boost_python${Python_VERSION_MAJOR}${Python_VERSION_MINOR} boost_python311 boost_python3 REQUIRED)
   target_link_libraries(_core PRIVATE ${BOOST_PYTHON_LIBRARY})

@@ -42,8 +42,10 @@ times, its spread over the windows is printed too. A YADE window is timed
 from before O.run(K, True) to the end of the K-th BlockEngine run: O.run's
 wait polls every 40 ms, which would add up to 40 ms per window (its own
 wall clock is kept as orun_wall_s). YADE's state.vel is a half-step (leapfrog) velocity and the
-core's an at-step one; copying them as they are changes nothing measurable
-in a settled pile (the centroid difference after window 1 is reported).
+core's an at-step one; they are copied as they are, so the two runs drift
+apart slowly (the centroid difference after window 1 is reported: 2 mm at
+100 blocks, 0.1 mm at 1 000), which matters for timing only through the
+contact count (reported for both).
 
 usage: bench/yade_mode.py [--quick] [--sizes 100 1000 10000] [--thread-counts 1 2]
 """

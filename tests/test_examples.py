@@ -49,13 +49,15 @@ def test_readme_yade_script_runs(tmp_path):
         readme = f.read()
     section = readme[readme.index("## In a YADE script"):]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    code += "\nprint('REST', O.bodies[cube].state.pos[2], -O.forces.f(0)[2] / (O.bodies[cube].state.mass * 9.81))\n"
+    code += ("\nprint('REST', O.bodies[cube].state.pos[2], -O.forces.f(0)[2] / (O.bodies[cube].state.mass * 9.81), "
+             "sum(b.state.mass for b in O.bodies if b.dynamic) / O.bodies[cube].state.mass)\n")
     script = tmp_path / "readme.py"
     script.write_text(code)
     run = subprocess.run(["yade", "-n", "-x", str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     print(run.stdout[-800:])
-    rest = re.search(r"REST (\S+) (\S+)", run.stdout)
+    rest = re.search(r"REST (\S+) (\S+) (\S+)", run.stdout)
     assert rest, run.stdout[-3000:] + run.stderr[-3000:]
-    z, carried = float(rest.group(1)), float(rest.group(2))
+    z, carried, everything = float(rest.group(1)), float(rest.group(2)), float(rest.group(3))
     assert abs(z - 0.05) < 1e-3  # resting on the floor (overlap m g / (jkn A) = 2.6e-6 m)
-    assert carried > 0.999  # the floor carries at least the cube (the other block too once it landed)
+    # the floor carries the cube, and the other block too once that has landed (weights of the cube)
+    assert 0.999 < carried < everything + 0.01

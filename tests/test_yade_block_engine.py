@@ -165,18 +165,20 @@ def test_pile_of_50_blocks_yade_vs_standalone(tmp_path, damping):
 
 def test_bodies_added_and_erased_mid_run(tmp_path):
     """A cube sliding with friction (its shear history matters) beside other
-    blocks: erasing one of them and adding a new one mid-run leaves the
-    sliding cube's trajectory bitwise as in a run without them; the new
-    block lands and rests at the elastic overlap."""
+    blocks: erasing one of them (a lower body id, so the cube's block and
+    contact are renumbered in the core) and adding a new one mid-run leaves
+    the sliding cube's trajectory bitwise as in a run without them; the new
+    block lands."""
     r = run_yade("""
         import numpy as np
         def scene(extra):
             O.reset()
             O.materials.append(BlockMat(label='rock', frictionAngle=math.radians(20), density=2600))
             O.bodies.append(planeWall((0, 0, 0), (0, 0, 1), 40.0, material='rock'))
+            # erased below: it comes before the slider, so the slider's block and pair are renumbered
+            other = O.bodies.append(boxBlock((0, 10, 0.5), (1, 1, 1), material='rock')) if extra else None
             slider = O.bodies.append(boxBlock((0, 0, 0.5 - 2600 * 9.81 * math.cos(math.radians(30)) / 1e10),
                                               (1, 1, 1), material='rock'))
-            other = O.bodies.append(boxBlock((0, 10, 0.5), (1, 1, 1), material='rock')) if extra else None
             O.engines = [ForceResetter(), BlockEngine(label='blocks'),
                          NewtonIntegrator(damping=0, gravity=(9.81 * math.sin(math.radians(30)), 0,
                                                               -9.81 * math.cos(math.radians(30))))]
@@ -199,7 +201,7 @@ def test_bodies_added_and_erased_mid_run(tmp_path):
     print(r)
     assert r["same"], "erasing/adding other bodies changed the sliding cube's trajectory"
     assert r["travelled"] > 0.01
-    assert r["ids_after"] == [0, 1, r["added_id"]]
+    assert r["ids_after"] == [0, 2, r["added_id"]]
     # the added cube fell 0.2 m and touches the ground (it bounces: undamped)
     assert r["added_z"] < 0.7 - 0.05 and r["added_z"] > 0.4
 
@@ -244,6 +246,7 @@ def test_misuse_gets_a_clear_error(tmp_path):
                 report(**{name: str(x)})
         attempt('after_newton', lambda: [ForceResetter(), NewtonIntegrator(), BlockEngine()])
         attempt('no_resetter', lambda: [BlockEngine(), NewtonIntegrator()])
+        attempt('resetter_between', lambda: [ForceResetter(), BlockEngine(), ForceResetter(), NewtonIntegrator()])
         attempt('iter_period', lambda: [ForceResetter(), BlockEngine(iterPeriod=2), NewtonIntegrator()])
         attempt('dt', lambda: [ForceResetter(), BlockEngine(label='blocks'), NewtonIntegrator()], dt=1.0)
         report(critical=blocks.criticalDt())
@@ -261,6 +264,7 @@ def test_misuse_gets_a_clear_error(tmp_path):
         print(f"{k}: {str(v)[:300]}")
     assert "after NewtonIntegrator" in r["after_newton"] and "Put it before" in r["after_newton"]
     assert "ForceResetter must come before" in r["no_resetter"]
+    assert "ForceResetter between it and NewtonIntegrator" in r["resetter_between"]
     assert "iterPeriod = 2" in r["iter_period"]
     assert "O.dt = 1 s exceeds the critical time step" in r["dt"] and "blocks.criticalDt()" in r["dt"]
     assert f"{r['critical']:.6g}" in r["dt"]

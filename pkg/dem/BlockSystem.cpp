@@ -516,6 +516,7 @@ void BlockSystem::setFixed(int b, bool fixed) {
     velocity_[b].setZero();
     omegaBody_[b].setZero();
   }
+  marginBlocks_ = -1;  // the automatic margin follows the moving blocks
   forcesCurrent_ = false;
 }
 

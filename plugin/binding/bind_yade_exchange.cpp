@@ -53,15 +53,19 @@ py::tuple exchange(BlockSystem& system, const py::list& states, const Rows& offs
   if (py::ssize_t(py::len(states)) != n || offsets.shape(0) != n || turns.shape(0) != n || offsets.ndim() != 2 ||
       offsets.shape(1) != 3 || turns.ndim() != 2 || turns.shape(1) != 4)
     throw std::invalid_argument("exchange: states, offsets (n, 3) and turns (n, 4) must have one row per block");
-  static const py::str pos("pos"), ori("ori"), vel("vel"), angVel("angVel");
+  // Interned once and never freed: no Py_DECREF at exit, after the interpreter is gone.
+  static PyObject* const pos = PyUnicode_InternFromString("pos");
+  static PyObject* const ori = PyUnicode_InternFromString("ori");
+  static PyObject* const vel = PyUnicode_InternFromString("vel");
+  static PyObject* const angVel = PyUnicode_InternFromString("angVel");
   std::vector<Eigen::Vector3d> origin(n), centroid(n), velocity(n), angular(n);
   std::vector<Eigen::Quaterniond> orientation(n);
   for (py::ssize_t b = 0; b < n; ++b) {
     PyObject* state = PyList_GET_ITEM(states.ptr(), b);
-    origin[b] = heldValue<Eigen::Vector3d>(state, pos.ptr());
-    const Eigen::Quaterniond bodyToWorld = heldValue<Eigen::Quaterniond>(state, ori.ptr());
-    const Eigen::Vector3d v = heldValue<Eigen::Vector3d>(state, vel.ptr());
-    angular[b] = heldValue<Eigen::Vector3d>(state, angVel.ptr());
+    origin[b] = heldValue<Eigen::Vector3d>(state, pos);
+    const Eigen::Quaterniond bodyToWorld = heldValue<Eigen::Quaterniond>(state, ori);
+    const Eigen::Vector3d v = heldValue<Eigen::Vector3d>(state, vel);
+    angular[b] = heldValue<Eigen::Vector3d>(state, angVel);
     const Eigen::Vector3d c(offsets.at(b, 0), offsets.at(b, 1), offsets.at(b, 2));
     const Eigen::Quaterniond q0(turns.at(b, 0), turns.at(b, 1), turns.at(b, 2), turns.at(b, 3));
     centroid[b] = origin[b] + bodyToWorld.normalized() * c;

@@ -75,7 +75,7 @@ class BlockEngine(PluginEngine):
         self._materials = {}                   # id(BlockMat) -> (index, BlockMat, parameters)
         self._shapes = {}                      # vertex bytes -> (shape index, offset, turn)
         self._dt = None
-        self._lastTime = None
+        self._lastDt = None
 
     def _attributeChanged(self, name):
         system = getattr(self, "_system", None)
@@ -135,13 +135,15 @@ class BlockEngine(PluginEngine):
         self._syncMaterials()
         if fresh or O.dt != self._dt:
             self._syncTimeStep()
-        elapsed = 0.0 if self._lastTime is None else max(O.time - self._lastTime, 0.0)
+        # the joints' shear accrues over the step that moved the bodies here: the
+        # previous run's O.dt (0 at the first run: no motion yet)
+        elapsed = 0.0 if self._lastDt is None else self._lastDt
         try:
             rows, forces, torques = _core.exchange_body_loads(self._system, self._states, self._offset, self._turn,
                                                               elapsed, O.iter)
         except (_core.BlockDivergenceError, RuntimeError, ValueError) as e:
             raise EngineError(f"{self.name} at O.iter = {O.iter}: {self._inBodyIds(str(e))}") from None
-        self._lastTime = O.time
+        self._lastDt = O.dt
         addF, addT, ids = O.forces.addF, O.forces.addT, self._ids
         for row, f, t in zip(rows, forces, torques):
             addF(ids[row], f)
@@ -163,16 +165,21 @@ class BlockEngine(PluginEngine):
         Cheap when nothing changed: YADE appends bodies at the end (len(O.bodies)
         grows) and erasing leaves a None slot, so the count of live bodies
         tells whether any was erased or inserted into an old slot (insertAtId);
-        only then are the slots looked at one by one. (An erase and an
-        insertAtId into the same slot between two runs go unnoticed.)"""
+        O.bodies.clear() shows in the length or in the first and last blocks no
+        longer being there. Only then are the slots looked at one by one. (An
+        erase and an insertAtId into the same slot between two runs go
+        unnoticed.)"""
         bodies = O.bodies
-        live = sum(1 for _ in bodies)
+        live, length = sum(1 for _ in bodies), len(bodies)
+        ends = (0, -1) if self._ids else ()
+        same = (length >= self._scanned and live == self._live + length - self._scanned
+                and all(self._ids[r] < length and bodies[self._ids[r]] is self._bodies[r] for r in ends))
         changed = False
-        if live == self._live + len(bodies) - self._scanned:
-            candidates = range(self._scanned, len(bodies))
+        if same:
+            candidates = range(self._scanned, length)
         else:
             changed = self._dropErased(bodies)
-            candidates = range(len(bodies))
+            candidates = range(length)
         dynamic = [b.dynamic for b in self._bodies]
         if dynamic != self._dynamic:
             for row in (r for r, (now, was) in enumerate(zip(dynamic, self._dynamic)) if now != was):
@@ -181,15 +188,17 @@ class BlockEngine(PluginEngine):
             changed = True
         if candidates:
             changed |= self._takeIn(bodies, candidates)
-        self._scanned, self._live = len(bodies), live
+        self._scanned, self._live = length, live
         return changed
 
     def _dropErased(self, bodies):
-        current = [bodies[i] for i in self._ids]
-        keep = [row for row, (now, mine) in enumerate(zip(current, self._bodies)) if now is mine]
-        if len(keep) == len(current):
+        """Drop the blocks whose body is gone or was replaced (or whose State was)."""
+        length = len(bodies)
+        keep = [row for row, (i, mine, state) in enumerate(zip(self._ids, self._bodies, self._states))
+                if i < length and bodies[i] is mine and mine.state is state]
+        if len(keep) == len(self._ids):
             return False
-        self._system.remove_blocks(sorted(set(range(len(current))) - set(keep)))
+        self._system.remove_blocks(sorted(set(range(len(self._ids))) - set(keep)))
         for name in ("_ids", "_bodies", "_states", "_dynamic"):
             setattr(self, name, [getattr(self, name)[r] for r in keep])
         self._offset, self._turn = self._offset[keep], self._turn[keep]

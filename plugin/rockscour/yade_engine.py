@@ -142,9 +142,9 @@ class PluginEngine(_yw.PyRunner):
         """Refuse a scene whose engine list would give wrong forces; cheap
         when O.engines did not change since the last call."""
         engines = O.engines
-        # Compared by identity; the list is kept so that no id can be reused.
+        # Compared by identity through weak references: no id reused, no cycle.
         last = self._placeChecked
-        if last is not None and len(last) == len(engines) and all(a is b for a, b in zip(engines, last)):
+        if last is not None and len(last) == len(engines) and all(w() is e for w, e in zip(last, engines)):
             return
         mine = next((i for i, e in enumerate(engines) if e is self), None)
         if mine is None:  # the PyRunner that called is a copy of this engine
@@ -161,8 +161,11 @@ class PluginEngine(_yw.PyRunner):
                 raise EngineError(f"{self.name} comes after NewtonIntegrator in O.engines: the forces it adds "
                                   f"would be wiped by ForceResetter before NewtonIntegrator uses them. "
                                   f"Put it before: {order}")
+            if any(mine < i < min(newtons, default=len(engines)) for i in resetters):
+                raise EngineError(f"{self.name}: a ForceResetter between it and NewtonIntegrator would wipe the "
+                                  f"forces it adds: {order}")
             self._checkEngines(engines)
-        self._placeChecked = engines
+        self._placeChecked = [weakref.ref(e) for e in engines]
 
     def _checkEngines(self, engines):
         """Subclass hook: refuse other engines that conflict with this one."""
