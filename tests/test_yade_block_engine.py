@@ -373,3 +373,36 @@ def test_importable_in_yade_batch_and_the_interactive_shell(tmp_path):
                            "FluidEngine.__name__)\nexit()\n", capture_output=True, text=True, timeout=120,
                            cwd=tmp_path)
     assert "SHELL BlockEngine FluidEngine" in shell.stdout, shell.stdout[-2000:] + shell.stderr[-2000:]
+
+
+def test_mask_dynamic_toggle_and_bonds_through_the_engine(tmp_path):
+    """mask selects the bodies the engine handles; a wall released mid-run
+    (b.dynamic = True) starts to fall onto the floor and rests there; a
+    cohesive joint bonded through the engine holds a cube under a ceiling."""
+    r = run_yade("""
+        O.materials.append(BlockMat(label='rock'))
+        # cohesion too: with c = 0 a joint in tension has no shear strength (Mohr-Coulomb), so
+        # round-off shear would break it
+        O.materials.append(BlockMat(label='glue', tensileStrength=1e6, cohesion=1e6, normalDamping=0.5))
+        floor = O.bodies.append(planeWall((0, 0, 0), (0, 0, 1), 20.0, material='rock', mask=1))
+        held = O.bodies.append(boxBlock((0, 0, 2.0), (1, 1, 1), material='rock', fixed=True, mask=1))
+        ignored = O.bodies.append(boxBlock((5, 0, 0.5), (1, 1, 1), material='rock', mask=2))
+        ceiling = O.bodies.append(planeWall((8, 0, 3.0), (0, 0, -1), 4.0, material='glue', mask=1))
+        hanging = O.bodies.append(boxBlock((8, 0, 2.5 + 1e-6), (1, 1, 1), material='glue', mask=1))
+        O.engines = [ForceResetter(), BlockEngine(label='blocks', mask=1), NewtonIntegrator(gravity=(0, 0, -9.81))]
+        O.dt = 0.5 * blocks.criticalDt()
+        O.run(1, True)
+        bonded = blocks.bondContacts()
+        O.run(2000, True)
+        report(ids=blocks.blockIds, held_z=O.bodies[held].state.pos[2], bonded=bonded,
+               ignored_z=O.bodies[ignored].state.pos[2], hanging_z=O.bodies[hanging].state.pos[2])
+        O.bodies[held].dynamic = True   # released: falls 1 m onto the floor (and bounces)
+        O.run(int(1.5 / O.dt), True)
+        report(released_z=O.bodies[held].state.pos[2], released_vz=O.bodies[held].state.vel[2])
+    """, tmp_path)
+    print(r)
+    assert r["ids"] == [0, 1, 3, 4]                   # body 2 has mask 2: not the engine's
+    assert r["ignored_z"] < 0.5 - 0.05                # ... so nothing holds it up: it falls
+    assert abs(r["held_z"] - 2.0) < 1e-12 and r["bonded"] == 1  # fixed until released; the glued joint bonded
+    assert abs(r["hanging_z"] - 2.5) < 1e-4           # the bond holds the cube under the ceiling
+    assert 0.45 < r["released_z"] < 1.0               # the released block came down onto the floor, not through
