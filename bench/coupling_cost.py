@@ -8,9 +8,11 @@ Per fluid step the coupling costs
     coverage  SolidCoverage update of the moved bodies + upload to the lattice
     psm       the partially saturated kernel over the covered cells, forces and torques
 
-timed as: t(set_states) and t(advance(1)) - t(fluid step alone), the two
-lattices (with and without bodies) stepping in alternating windows in the
-same process, so both see the same machine load. Share = coupling / fluid.
+timed as: t(set_states) and t(advance(1)) - t(fluid step alone), on one
+lattice stepping alternately without its bodies (suspend_solids) and with
+them, one step each, so both runs see the same memory and the same machine
+load (two separate lattices differed by up to 30 % in plain step time:
+page placement); medians over the step pairs. Share = coupling / fluid.
 Target (issue 5): <= 20 % at 100 blocks.
 
     /usr/bin/python3 bench/coupling_cost.py [--threads 2] [--quick]
@@ -38,7 +40,6 @@ def run(threads, shape, counts, windows, steps):
     rng = np.random.RandomState(3)
     rows = []
     for n in counts:
-        plain = Fluid(shape, dx=1.0, nu=0.1 / 3, rho=1.0, dt=1.0)
         coupled = Fluid(shape, dx=1.0, nu=0.1 / 3, rho=1.0, dt=1.0)
         c = coupled.couple()
         volumes = 0.0
@@ -54,31 +55,53 @@ def run(threads, shape, counts, windows, steps):
         w = rng.uniform(-0.002, 0.002, (n, 3))
         c.set_states(x, q, v, w)
         c.advance(2)
-        plain.lattice.step(2)
-        t_fluid = t_cover = t_step = 0.0
+        lattice = coupled.lattice
+        # Step pairs, plain then coupled, timed one by one; medians over the
+        # pairs: a burst of machine load (CPU steal on a shared VM reached
+        # 50 %) spoils a few pairs, not the whole comparison.
+        wall = {"fluid": [], "cover": [], "step": []}
+        cpu = {"fluid": [], "cover": [], "step": []}
+        clocks = (time.perf_counter, time.process_time)
         with common.LoadMonitor(threads) as load:
-            for _ in range(windows):
-                t0 = time.perf_counter()
-                plain.lattice.step(steps)
-                t_fluid += time.perf_counter() - t0
-                for _ in range(steps):
-                    x = (x + v) % np.array(shape)
-                    t0 = time.perf_counter()
-                    c.set_states(x, q, v, w)  # every body moved: all re-covered
-                    t1 = time.perf_counter()
-                    c.advance(1)
-                    t2 = time.perf_counter()
-                    t_cover += t1 - t0
-                    t_step += t2 - t1
-        total = windows * steps
-        fluid, cover, psm = t_fluid / total, t_cover / total, (t_step - t_fluid) / total
+            for _ in range(windows * steps):
+                lattice.suspend_solids(True)
+                t0 = [clock() for clock in clocks]
+                lattice.step(1)
+                t1 = [clock() for clock in clocks]
+                lattice.suspend_solids(False)
+                x = (x + v) % np.array(shape)
+                c.set_states(x, q, v, w)  # every body moved: all re-covered
+                t2 = [clock() for clock in clocks]
+                c.advance(1)
+                t3 = [clock() for clock in clocks]
+                for k, record in enumerate((wall, cpu)):
+                    record["fluid"].append(t1[k] - t0[k])
+                    record["cover"].append(t2[k] - t1[k])
+                    record["step"].append(t3[k] - t2[k])
+
+        def medians(record):
+            f, cov, st = (np.array(record[k]) for k in ("fluid", "cover", "step"))
+            paired = (cov + st - f) / f  # each pair's own share: its spread shows the noise
+            return float(np.median(f)), float(np.median(cov)), float(np.median(st - f)), paired
+
+        fluid, cover, psm, paired = medians(wall)
+        # Process CPU time leaves out the time the VM's cores were taken away
+        # (steal); with one thread it is the robust measure (with two, barrier
+        # spinning is counted).
+        cpu_fluid, cpu_cover, cpu_psm, _ = medians(cpu)
         rows.append({"blocks": n, "solid_volume_fraction": volumes / np.prod(shape),
                      "covered_cells": int(c.covered_cells), "fluid_ms": 1e3 * fluid, "coverage_ms": 1e3 * cover,
                      "psm_ms": 1e3 * psm, "share_coverage": cover / fluid, "share_psm": psm / fluid,
-                     "share": (cover + psm) / fluid, "load": load.result()})
+                     "share": (cover + psm) / fluid,
+                     "share_pair_quartiles": [float(v) for v in np.percentile(paired, [25, 50, 75])],
+                     "pairs": len(paired), "cpu_fluid_ms": 1e3 * cpu_fluid, "cpu_coverage_ms": 1e3 * cpu_cover,
+                     "cpu_psm_ms": 1e3 * cpu_psm, "cpu_share": (cpu_cover + cpu_psm) / cpu_fluid,
+                     "load": load.result()})
         print(f"{n:5d} blocks: fluid {1e3 * fluid:.2f} ms/step, coverage {1e3 * cover:.2f} ms, "
               f"PSM {1e3 * psm:.2f} ms -> coupling share {100 * (cover + psm) / fluid:.1f} % "
-              f"({c.covered_cells} covered cells)", flush=True)
+              f"({c.covered_cells} covered cells; pair shares, quartiles "
+              f"{' / '.join(f'{v:.3f}' for v in np.percentile(paired, [25, 50, 75]))}; "
+              f"CPU-time share {(cpu_cover + cpu_psm) / cpu_fluid:.3f})", flush=True)
     return rows
 
 
@@ -89,12 +112,13 @@ def main():
     common.ensure_threads(args.threads)
     shape = (64, 64, 32) if args.quick else (128, 128, 64)
     counts = (1, 10, 100) if args.quick else (1, 100, 1000)
-    rows = run(args.threads, shape, counts, windows=3 if args.quick else 5, steps=5 if args.quick else 10)
+    rows = run(args.threads, shape, counts, windows=3 if args.quick else 8, steps=5 if args.quick else 10)
     common.print_table(rows, [("blocks", "blocks", "d"), ("solid_volume_fraction", "solid fraction", ".3f"),
                               ("covered_cells", "covered cells", "d"), ("fluid_ms", "fluid [ms]", ".2f"),
                               ("coverage_ms", "coverage [ms]", ".2f"), ("psm_ms", "PSM [ms]", ".2f"),
-                              ("share", "share", ".3f")], title="coupling cost per fluid step")
-    common.write_json("coupling_cost" + ("_quick" if args.quick else ""),
+                              ("share", "share", ".3f"), ("cpu_share", "CPU-time share", ".3f")],
+                       title="coupling cost per fluid step")
+    common.write_json("coupling_cost" + ("_quick" if args.quick else "") + f"_{args.threads}t",
                       {"threads": args.threads, "shape": shape, "block_size_cells": 6, "rows": rows,
                        "target": "share <= 0.20 at 100 blocks"})
 

@@ -5,9 +5,10 @@ sphere diameter D).
 
   array   (default) Stokes drag factor K of a simple cubic array of spheres,
           solid fraction c = 0.0335 (R/L = 0.2), body-force driven periodic box,
-          against Sangani & Acrivos 1982 (rockscour.validation.coupling_cases.
-          sphere_array_drag): the reference is exact to < 0.5 %, so the error is
-          the coupling's.
+          Re = 0.1 at every D, tau 0.7, against Sangani & Acrivos 1982's fit to
+          Zick & Homsy's solution (rockscour.validation.coupling_cases.
+          sphere_array_drag): no confinement to separate, the error is the
+          coupling's (and the fit's).
   stream  drag coefficient of a sphere in a uniform stream at Re (default 10),
           quarter duct with free-slip walls, against Schiller & Naumann
           (coupling_cases.sphere_drag): the error includes the duct's confinement.
@@ -92,6 +93,10 @@ def main():
     ws = np.log([r["seconds"] for r in rows])
     order = float(-np.polyfit(ds, es, 1)[0])
     cost_slope = float(np.polyfit(ws, es, 1)[0])
+    # Richardson on the values themselves (the error can change sign, its log cannot be fitted then)
+    last = rows[-3:]
+    rich_order, extrapolated = (cases.observed_order([r["value"] for r in last], [r["diameter_cells"] for r in last])
+                                if len(rows) >= 3 else (None, None))
     print()
     C.print_table(rows, [
         ("diameter_cells", "D", ".1f"), ("cell_count", "cells", "d"), ("tau", "tau", ".3f"),
@@ -103,11 +108,19 @@ def main():
              f"(order = local order of |error| against the previous D)")
     print(f"\nobserved order (least squares, |error| vs D): {order:.2f}; "
           f"d(log |error|)/d(log wall): {cost_slope:.2f}")
+    if rich_order is not None:
+        print(f"Richardson from the finest three values: order {rich_order:.2f}, extrapolated "
+              f"{extrapolated:.4f} ({extrapolated / rows[-1]['reference'] - 1:+.2%} against the reference)")
+    else:
+        print("Richardson from the finest three values: differences not monotone, no order")
     if any(r["caveat"] for r in rows):
         print("CAVEAT: see the caveat column (machine load or a run that did not reach steady state).")
     C.write_json(NAME, {"args": {k: v for k, v in vars(a).items() if k != "worker_json"},
                                   "threads": threads, "rows": rows, "observed_order": order,
-                                  "error_vs_time_slope": cost_slope}, json_path)
+                                  "error_vs_time_slope": cost_slope, "richardson_order": rich_order,
+                                  "richardson_extrapolated": extrapolated,
+                                  "richardson_error": (extrapolated / rows[-1]["reference"] - 1
+                                                       if extrapolated is not None else None)}, json_path)
     plot(a, rows, order, png_path)
 
 

@@ -28,9 +28,9 @@ def show(r, keys):
 # --------------------------------------------------------------------------- a
 
 def test_sphere_array_stokes_drag_within_5_percent():
-    """D = 9.6 cells in a 24^3 periodic box (c = 0.0335), tau = 0.7: K = 2.090
-    against 2.152, -2.9 % (the partially saturated sphere acts slightly small;
-    -1.2 % at D = 12.8)."""
+    """D = 9.6 cells in a 24^3 periodic box (c = 0.0335), tau = 0.7, Re = 0.1:
+    K = 2.090 against 2.152, -2.9 % (the partially saturated sphere acts slightly
+    small; bench/coupling_drag.py: -4.1, -1.6, -0.7, -0.14 % at D = 8, 12, 16, 24)."""
     r = C.sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7)
     print()
     show(r, ["cells", "diameter_cells", "solid_fraction", "tau", "k", "k_ref", "error", "k_raw",

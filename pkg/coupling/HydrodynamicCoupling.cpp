@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace rockscour::coupling {
 
@@ -21,6 +22,18 @@ CoverageGrid gridOf(const lbm::FluidLattice& fluid, double dx, const Eigen::Vect
   for (int a = 0; a < 3; ++a) g.periodic[a] = fluid.settings().box.periodic(a);
   g.subsamples = subsamples;
   return g;
+}
+
+// The lattice's precision: the vector itself in a double build, a copy in
+// the single-precision one.
+template <class T>
+const std::vector<Real>& asReal(const std::vector<T>& v, std::vector<Real>& scratch) {
+  if constexpr (std::is_same_v<T, Real>) {
+    return v;
+  } else {
+    scratch.assign(v.begin(), v.end());
+    return scratch;
+  }
 }
 
 }  // namespace
@@ -92,8 +105,8 @@ int HydrodynamicCoupling::setStates(const std::vector<Eigen::Vector3d>& centres,
   }
   const int recovered = coverage_.update(centres, orientations);
   if (recovered || !statesSet_) {
-    std::vector<Real> fractions(coverage_.fractions().begin(), coverage_.fractions().end());
-    fluid_.setSolidCoverage(coverage_.cells(), coverage_.bodies(), fractions, n, coverage_.buried());
+    fluid_.setSolidCoverage(coverage_.cells(), coverage_.bodies(), asReal(coverage_.fractions(), fractionScratch_),
+                            n, coverage_.buried());
   }
   fluid_.setSolidMotion(c, v, w);
   statesSet_ = true;

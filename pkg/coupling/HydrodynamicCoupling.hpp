@@ -60,6 +60,7 @@ class HydrodynamicCoupling {
   SolidCoverage coverage_;
   std::vector<Eigen::Vector3d> forces_, torques_;
   bool statesSet_ = false;
+  std::vector<Real> fractionScratch_;  // fractions in the lattice's precision (single-precision builds)
   double fastest_ = 0;
 };
 

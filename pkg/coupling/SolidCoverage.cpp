@@ -7,6 +7,7 @@
 #include <string>
 
 
+#include "pkg/common/Divide.hpp"
 #include "pkg/dem/ConvexBlock.hpp"
 #include "pkg/lbm/PartialSaturation.hpp"
 
@@ -53,7 +54,8 @@ int SolidCoverage::addPolyhedron(const std::vector<Eigen::Vector3d>& normals, co
   // The block's own checks refuse open, degenerate and redundant plane sets;
   // its corners give the bounding radius.
   const dem::ConvexBlock block = dem::ConvexBlock::fromPlanes(b.normals, b.offsets);
-  for (const Eigen::Vector3d& corner : block.vertices()) b.boundingRadius = std::max(b.boundingRadius, corner.norm());
+  b.corners = block.vertices();
+  for (const Eigen::Vector3d& corner : b.corners) b.boundingRadius = std::max(b.boundingRadius, corner.norm());
   bodies_.push_back(std::move(b));
   return size() - 1;
 }
@@ -90,14 +92,25 @@ int SolidCoverage::update(const std::vector<Eigen::Vector3d>& centres,
 long long SolidCoverage::cover(Body& body) const {
   const double dx = grid_.dx;
   const int ns = grid_.subsamples;
-  // Bounding box in cells, lo..hi inclusive, at most the grid along a periodic
-  // axis (a body never overlaps its own image) and clipped to it otherwise.
+  const Eigen::Vector3d centre = (body.centre - grid_.origin) / dx;  // cell units from the grid origin
+  // Bounding box in cells, lo..hi inclusive: the rotated corners' extent (a
+  // sphere's for a sphere), at most the grid along a periodic axis (a body
+  // never overlaps its own image) and clipped to it otherwise.
+  Eigen::Vector3d lower = centre - Eigen::Vector3d::Constant(body.radius / dx);
+  Eigen::Vector3d upper = centre + Eigen::Vector3d::Constant(body.radius / dx);
+  if (body.radius <= 0) {
+    lower = upper = centre;
+    const Eigen::Matrix3d rotation = body.orientation.toRotationMatrix() / dx;
+    for (const Eigen::Vector3d& corner : body.corners) {
+      const Eigen::Vector3d p = centre + rotation * corner;
+      lower = lower.cwiseMin(p);
+      upper = upper.cwiseMax(p);
+    }
+  }
   int lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
-    const double c = (body.centre[a] - grid_.origin[a]) / dx;
-    const double r = body.boundingRadius / dx;
-    lo[a] = int(std::floor(c - r));
-    hi[a] = int(std::floor(c + r));
+    lo[a] = int(std::floor(lower[a]));
+    hi[a] = int(std::floor(upper[a]));
     const int n = grid_.cells[a];
     if (grid_.periodic[a]) {
       if (hi[a] - lo[a] + 1 > n) hi[a] = lo[a] + n - 1;
@@ -112,84 +125,158 @@ long long SolidCoverage::cover(Body& body) const {
   const int bx = hi[0] - lo[0] + 1, by = hi[1] - lo[1] + 1, bz = hi[2] - lo[2] + 1;
   std::vector<double> box(std::size_t(bx) * by * bz, 0.0);
 
-  // Planes in the world frame relative to the grid origin, in cell units.
-  std::vector<Eigen::Vector3d> n;
-  std::vector<double> d;
-  const Eigen::Vector3d centre = (body.centre - grid_.origin) / dx;
+  // World planes n . p <= d in cell units, solved for the x of the line
+  // (y, z): x <= a - b y - c z where n_x > 0 (exits), x >= ... where n_x < 0
+  // (entries); a plane parallel to x keeps or empties the whole line.
+  struct LineBound {
+    double a, b, c;
+  };
+  std::vector<LineBound> exits, entries, sides;
   for (std::size_t i = 0; i < body.normals.size(); ++i) {
-    n.push_back(body.orientation * body.normals[i]);
-    d.push_back(body.offsets[i] / dx + n.back().dot(centre));
+    const Eigen::Vector3d n = body.orientation * body.normals[i];
+    const double d = body.offsets[i] / dx + n.dot(centre);
+    if (std::abs(n[0]) > 1e-14) (n[0] > 0 ? exits : entries).push_back({d / n[0], n[1] / n[0], n[2] / n[0]});
+    else sides.push_back({d, n[1], n[2]});
   }
   const double radius2 = (body.radius / dx) * (body.radius / dx);
   const double weight = 1.0 / (double(ns) * ns);
-  const double inf = std::numeric_limits<double>::infinity();
+  const double xBegin = lo[0], xEnd = hi[0] + 1;
 
+  // The ns x ns chords of one cell row (j, k) are done together, as arrays
+  // the compiler vectorises: offsets (oy, oz) of chord l in the row's cross
+  // section, then its entry t0 and exit t1 along x.
+  const int chords = ns * ns;
+  // By value (std::min returns a reference, which keeps GCC from vectorising).
+  const auto smaller = [](double u, double v) { return u < v ? u : v; };
+  const auto larger = [](double u, double v) { return u > v ? u : v; };
+  std::vector<double> scratch(4 * std::size_t(chords));
+  // (restrict: the four arrays never alias, so the loops vectorise)
+  double* __restrict__ oy = scratch.data();
+  double* __restrict__ oz = oy + chords;
+  double* __restrict__ t0 = oz + chords;
+  double* __restrict__ t1 = t0 + chords;
+  for (int l = 0; l < chords; ++l) {
+    oy[l] = (l % ns + 0.5) / ns;
+    oz[l] = (l / ns + 0.5) / ns;
+  }
   for (int k = 0; k < bz; ++k)
-    for (int j = 0; j < by; ++j)
-      for (int sz = 0; sz < ns; ++sz)
-        for (int sy = 0; sy < ns; ++sy) {
-          const double y = lo[1] + j + (sy + 0.5) / ns, z = lo[2] + k + (sz + 0.5) / ns;
-          double t0 = -inf, t1 = inf;
-          if (body.radius > 0) {
-            const double h2 = radius2 - (y - centre[1]) * (y - centre[1]) - (z - centre[2]) * (z - centre[2]);
-            if (h2 <= 0) continue;
-            const double h = std::sqrt(h2);
-            t0 = centre[0] - h;
-            t1 = centre[0] + h;
-          } else {
-            for (std::size_t p = 0; p < n.size() && t0 < t1; ++p) {
-              const double rest = d[p] - n[p][1] * y - n[p][2] * z;  // n_x t <= rest
-              if (n[p][0] > 1e-14) t1 = std::min(t1, rest / n[p][0]);
-              else if (n[p][0] < -1e-14) t0 = std::max(t0, rest / n[p][0]);
-              else if (rest < 0) t1 = -inf;
-            }
-          }
-          t0 = std::max(t0, double(lo[0]));
-          t1 = std::min(t1, double(hi[0] + 1));
-          if (!(t0 < t1)) continue;
-          double* row = &box[(std::size_t(k) * by + j) * bx];
-          const int i0 = int(std::floor(t0)), i1 = std::min(int(std::floor(t1)), hi[0]);
-          for (int i = i0; i <= i1; ++i) {
-            const double length = std::min(t1, double(i + 1)) - std::max(t0, double(i));
-            if (length > 0) row[i - lo[0]] += weight * length;
-          }
-        }
-
-  const auto wrap = [&](int c, int a) {
-    const int n = grid_.cells[a];
-    return grid_.periodic[a] ? ((c % n) + n) % n : c;
-  };
-  for (int k = 0; k < bz; ++k)
-    for (int j = 0; j < by; ++j)
-      for (int i = 0; i < bx; ++i) {
-        const double eps = box[(std::size_t(k) * by + j) * bx + i];
-        if (eps <= 0) continue;
-        const long long x = wrap(lo[0] + i, 0), y = wrap(lo[1] + j, 1), z = wrap(lo[2] + k, 2);
-        body.cell.push_back(x + grid_.cells[0] * (y + (long long)grid_.cells[1] * z));
-        body.fraction.push_back(std::min(eps, 1.0));
+    for (int j = 0; j < by; ++j) {
+      const double y0 = lo[1] + j, z0 = lo[2] + k;
+      for (int l = 0; l < chords; ++l) {
+        t0[l] = xBegin;
+        t1[l] = xEnd;
       }
+      if (body.radius > 0) {
+#pragma omp simd
+        for (int l = 0; l < chords; ++l) {
+          const double ry = y0 + oy[l] - centre[1], rz = z0 + oz[l] - centre[2];
+          const double h2 = radius2 - ry * ry - rz * rz;
+          const double h = h2 > 0 ? std::sqrt(larger(h2, 0.0)) : -1.0;  // -1: the chord misses
+          t0[l] = larger(t0[l], centre[0] - h);
+          t1[l] = smaller(t1[l], centre[0] + h);
+        }
+      } else {
+        for (const LineBound& p : exits) {
+          const double base = p.a - p.b * y0 - p.c * z0, pb = p.b, pc = p.c;
+#pragma omp simd
+          for (int l = 0; l < chords; ++l) t1[l] = smaller(t1[l], base - pb * oy[l] - pc * oz[l]);
+        }
+        for (const LineBound& p : entries) {
+          const double base = p.a - p.b * y0 - p.c * z0, pb = p.b, pc = p.c;
+#pragma omp simd
+          for (int l = 0; l < chords; ++l) t0[l] = larger(t0[l], base - pb * oy[l] - pc * oz[l]);
+        }
+        for (const LineBound& p : sides) {
+          const double base = p.a - p.b * y0 - p.c * z0, pb = p.b, pc = p.c;
+#pragma omp simd
+          for (int l = 0; l < chords; ++l) t1[l] = base - pb * oy[l] - pc * oz[l] < 0 ? xBegin : t1[l];
+        }
+      }
+      // Cells the row's chords reach; a missed chord (t1 <= t0) adds nothing.
+      double first = xEnd, last = xBegin;
+#pragma omp simd reduction(min : first) reduction(max : last)
+      for (int l = 0; l < chords; ++l) {
+        t1[l] = larger(t1[l], t0[l]);
+        first = t1[l] > t0[l] ? smaller(first, t0[l]) : first;
+        last = larger(last, t1[l]);
+      }
+      if (!(first < last)) continue;
+      // Cell i gets the length of each chord inside [i, i + 1).
+      double* row = &box[(std::size_t(k) * by + j) * bx];
+      const int i0 = int(std::floor(first)), i1 = std::min(int(std::floor(last)), hi[0]);
+      for (int i = i0; i <= i1; ++i) {
+        double length = 0;
+#pragma omp simd reduction(+ : length)
+        for (int l = 0; l < chords; ++l)
+          length += smaller(larger(t1[l] - i, 0.0), 1.0) - smaller(larger(t0[l] - i, 0.0), 1.0);
+        row[i - lo[0]] = weight * length;
+      }
+    }
+
+  // Grid index of every box cell: coordinates wrapped once per axis (an
+  // integer division per cell would cost more than the chords).
+  std::vector<long long> wrapped(std::size_t(bx) + by + bz);
+  long long* wx = wrapped.data();
+  long long* wy = wx + bx;
+  long long* wz = wy + by;
+  const int extent[3] = {bx, by, bz};
+  long long* axes[3] = {wx, wy, wz};
+  for (int a = 0; a < 3; ++a) {
+    const int n = grid_.cells[a];
+    int c = lo[a];
+    if (grid_.periodic[a]) c = ((c % n) + n) % n;
+    for (int i = 0; i < extent[a]; ++i, c = c + 1 == n && grid_.periodic[a] ? 0 : c + 1) axes[a][i] = c;
+  }
+  const long long nx = grid_.cells[0], nxy = nx * grid_.cells[1];
+  for (int k = 0; k < bz; ++k)
+    for (int j = 0; j < by; ++j) {
+      const double* row = &box[(std::size_t(k) * by + j) * bx];
+      const long long base = nx * wy[j] + nxy * wz[k];
+      for (int i = 0; i < bx; ++i) {
+        if (row[i] <= 0) continue;
+        body.cell.push_back(base + wx[i]);
+        body.fraction.push_back(std::min(row[i], 1.0));
+      }
+    }
   return (long long)box.size();
 }
 
 void SolidCoverage::merge() {
   constexpr int slots = lbm::kSolidsPerCell;
+  // The distinct covered cells, sorted (the order the fluid lattice takes):
+  // a counting sort by x-line, then each line's few cells sorted.
   cells_.clear();
-  slotBodies_.clear();
-  slotFractions_.clear();
+  for (const Body& body : bodies_)
+    for (long long c : body.cell)
+      if (entryOfCell_[c] < 0) {
+        entryOfCell_[c] = 0;
+        cells_.push_back(c);
+      }
+  const long long m = (long long)cells_.size();
+  const long long lines = (long long)grid_.cells[1] * grid_.cells[2];
+  const FixedDivisor perLine(grid_.cells[0]);
+  lineStart_.assign(lines + 1, 0);
+  lineOfCell_.resize(m);
+  for (long long e = 0; e < m; ++e) ++lineStart_[(lineOfCell_[e] = perLine.quotient(cells_[e])) + 1];
+  for (long long l = 0; l < lines; ++l) lineStart_[l + 1] += lineStart_[l];
+  sorted_.resize(m);
+  for (long long e = 0; e < m; ++e) sorted_[lineStart_[lineOfCell_[e]]++] = cells_[e];
+  // (lineStart_ now holds each line's end: line l spans [end(l-1), end(l)).)
+  for (long long l = 0, begin = 0; l < lines; begin = lineStart_[l++])
+    if (!std::is_sorted(sorted_.begin() + begin, sorted_.begin() + lineStart_[l]))
+      std::sort(sorted_.begin() + begin, sorted_.begin() + lineStart_[l]);
+  cells_.swap(sorted_);
+  for (long long e = 0; e < m; ++e) entryOfCell_[cells_[e]] = int(e);
+
+  slotBodies_.assign(std::size_t(m) * slots, -1);
+  slotFractions_.assign(std::size_t(m) * slots, 0.0);
   overflow_ = 0;
   for (int b = 0; b < size(); ++b) {
     const Body& body = bodies_[b];
     for (std::size_t e = 0; e < body.cell.size(); ++e) {
-      const long long c = body.cell[e];
-      int& entry = entryOfCell_[c];
-      if (entry < 0) {
-        entry = int(cells_.size());
-        cells_.push_back(c);
-        slotBodies_.insert(slotBodies_.end(), slots, -1);
-        slotFractions_.insert(slotFractions_.end(), slots, 0.0);
-      }
-      int* ids = &slotBodies_[std::size_t(entry) * slots];
-      double* eps = &slotFractions_[std::size_t(entry) * slots];
+      const std::size_t entry = entryOfCell_[body.cell[e]];
+      int* ids = &slotBodies_[entry * slots];
+      double* eps = &slotFractions_[entry * slots];
       int target = -1;
       for (int s = 0; s < slots && target < 0; ++s)
         if (ids[s] < 0) target = s;
@@ -218,35 +305,44 @@ void SolidCoverage::merge() {
 // the contact.
 void SolidCoverage::markBuried() {
   constexpr int slots = lbm::kSolidsPerCell;
-  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
-  const auto fullyCovered = [&](long long c) {
-    const int e = entryOfCell_[c];
-    if (e < 0) return false;
-    double eps = 0;
-    for (int s = 0; s < slots; ++s)
-      if (slotBodies_[std::size_t(e) * slots + s] >= 0) eps += slotFractions_[std::size_t(e) * slots + s];
-    return eps >= 1.0 - 1e-12;
-  };
-  buried_.assign(cells_.size(), 0);
-  for (std::size_t e = 0; e < cells_.size(); ++e) {
-    const long long c = cells_[e];
-    if (!fullyCovered(c)) continue;
-    const int here[3] = {int(c % nx), int((c / nx) % ny), int(c / ((long long)nx * ny))};
-    bool buried = true;
-    for (int dz = -1; dz <= 1 && buried; ++dz)
-      for (int dy = -1; dy <= 1 && buried; ++dy)
-        for (int dx = -1; dx <= 1 && buried; ++dx) {
-          int p[3] = {here[0] + dx, here[1] + dy, here[2] + dz};
-          bool wall = false;
-          for (int a = 0; a < 3; ++a) {
-            const int n = grid_.cells[a];
-            if (p[a] >= 0 && p[a] < n) continue;
-            if (grid_.periodic[a]) p[a] = (p[a] + n) % n;
-            else wall = true;
+  const int nx = grid_.cells[0], ny = grid_.cells[1];
+  const long long m = (long long)cells_.size();
+  const FixedDivisor perLine(nx), perPlane(ny);
+  full_.resize(m);
+  buried_.assign(m, 0);
+#pragma omp parallel if (m > 4096)
+  {
+#pragma omp for schedule(static)
+    for (long long e = 0; e < m; ++e) {
+      double eps = 0;
+      for (int s = 0; s < slots; ++s)
+        if (slotBodies_[std::size_t(e) * slots + s] >= 0) eps += slotFractions_[std::size_t(e) * slots + s];
+      full_[e] = eps >= 1.0 - 1e-12;
+    }
+#pragma omp for schedule(static)
+    for (long long e = 0; e < m; ++e) {
+      if (!full_[e]) continue;
+      const long long c = cells_[e];
+      const long long line = perLine.quotient(c), z = perPlane.quotient(line);
+      const int here[3] = {int(c - line * nx), int(line - z * ny), int(z)};
+      bool buried = true;
+      for (int dz = -1; dz <= 1 && buried; ++dz)
+        for (int dy = -1; dy <= 1 && buried; ++dy)
+          for (int dx = -1; dx <= 1 && buried; ++dx) {
+            int p[3] = {here[0] + dx, here[1] + dy, here[2] + dz};
+            bool wall = false;
+            for (int a = 0; a < 3; ++a) {
+              const int n = grid_.cells[a];
+              if (p[a] >= 0 && p[a] < n) continue;
+              if (grid_.periodic[a]) p[a] = (p[a] + n) % n;
+              else wall = true;
+            }
+            if (wall) continue;
+            const int neighbour = entryOfCell_[p[0] + nx * (p[1] + (long long)ny * p[2])];
+            buried = neighbour >= 0 && full_[neighbour];
           }
-          if (!wall) buried = fullyCovered(p[0] + nx * (p[1] + (long long)ny * p[2]));
-        }
-    buried_[e] = buried;
+      buried_[e] = buried;
+    }
   }
 }
 

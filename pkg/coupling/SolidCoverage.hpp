@@ -44,8 +44,8 @@ class SolidCoverage {
   // whose pose changed (or is new) are recomputed; returns how many were.
   int update(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Quaterniond>& orientations);
 
-  // Merged coverage, one entry per covered cell, kSolidsPerCell (body,
-  // fraction) slots each (body -1: unused). A cell covered by more bodies
+  // Merged coverage, one entry per covered cell in ascending cell order,
+  // kSolidsPerCell (body, fraction) slots each (body -1: unused). A cell covered by more bodies
   // keeps the largest fractions; overflowCount() counts the body-cell
   // contributions that found their cell's slots full.
   const std::vector<long long>& cells() const { return cells_; }
@@ -64,6 +64,7 @@ class SolidCoverage {
     double radius = 0;  // sphere radius, or 0 for a polyhedron
     std::vector<Eigen::Vector3d> normals;
     std::vector<double> offsets;
+    std::vector<Eigen::Vector3d> corners;  // polyhedron vertices, body frame (tight bounding box)
     double boundingRadius = 0;
     Eigen::Vector3d centre = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
@@ -81,6 +82,8 @@ class SolidCoverage {
   std::vector<int> slotBodies_;
   std::vector<double> slotFractions_;
   std::vector<std::uint8_t> buried_;
+  std::vector<std::uint8_t> full_;  // scratch of markBuried: entry fully covered
+  std::vector<long long> lineStart_, lineOfCell_, sorted_;  // scratch of merge's sort by cell
   std::vector<int> entryOfCell_;  // dense grid -> merged entry, -1 when none (reset after each merge)
   long long overflow_ = 0, examined_ = 0;
 };

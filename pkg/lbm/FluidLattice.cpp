@@ -270,9 +270,8 @@ void FluidLattice::launchSelected() {
   }
 }
 
-template <class Collision, bool Forcing, bool LES, bool Walls>
-void FluidLattice::launch() {
-  StreamCollideKernel<Real, Collision, Forcing, LES, Walls> k;
+template <class Kernel>
+void FluidLattice::configureFluidKernel(Kernel& k) const {
   k.pull.src = fSrc_;
   k.pull.shape = settings_.shape;
   k.pull.box = settings_.box;
@@ -282,25 +281,31 @@ void FluidLattice::launch() {
   k.dst = fDst_;
   k.omegaShear = Real(1.0 / settings_.tau);
   k.nuMolecular = Real((settings_.tau - 0.5) / 3.0);
-  if constexpr (std::is_same_v<Collision, MrtSuga<Real>>) k.rates = settings_.mrtRates;
+  if constexpr (std::is_same_v<typename Kernel::CollisionType, MrtSuga<Real>>) k.rates = settings_.mrtRates;
   k.limits = settings_.limits;
   k.firstDiverged = firstDiverged_;
-  if (LES) {
+  if (Kernel::hasLES) {
     k.les.velocityOld = velocityOld_;
     k.les.velocityNew = velocityNew_;
     k.les.eddyViscosity = eddyViscosity_;
     k.les.cWale = Real(settings_.les ? settings_.cWale : 0.0);
   }
-  Kokkos::parallel_for("lbm_stream_collide", HostRange(0, settings_.shape.workItems()), k);
-  if (coveredCount_) {
-    // Covered cells are redone with the solid operator blended in.
-    PartialSaturationKernel<Real, Collision, Forcing, LES, Walls> solids{
-        k, coverage_, motion_, Real(settings_.tau - 0.5), settings_.solidWeighting == SolidWeighting::Linear,
-        loadScatter_};
-    loadScatter_.reset_except(loadSum_);
-    Kokkos::parallel_for("lbm_partial_saturation", HostRange(0, coveredCount_), solids);
-    Kokkos::Experimental::contribute(loadSum_, loadScatter_);
+}
+
+template <class Collision, bool Forcing, bool LES, bool Walls>
+void FluidLattice::launch() {
+  const long long items = settings_.shape.workItems();
+  if (coveredCount_ && !solidsSuspended_) {
+    StreamCollideKernel<Real, Collision, Forcing, LES, Walls, PartialSaturation<Real>> k;
+    configureFluidKernel(k);
+    k.solids = {coverage_, motion_, Real(settings_.tau - 0.5),
+                settings_.solidWeighting == SolidWeighting::Linear, loadScatter_};
+    Kokkos::parallel_for("lbm_stream_collide_solids", HostRange(0, items), k);
     ++loadSteps_;
+  } else {
+    StreamCollideKernel<Real, Collision, Forcing, LES, Walls> k;
+    configureFluidKernel(k);
+    Kokkos::parallel_for("lbm_stream_collide", HostRange(0, items), k);
   }
   std::swap(fSrc_, fDst_);
   if (LES) std::swap(velocityOld_, velocityNew_);
@@ -405,26 +410,27 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
                                     const std::vector<Real>& fractions, int bodyCount,
                                     const std::vector<std::uint8_t>& buried) {
   const std::size_t m = cells.size();
+  require(m < std::size_t(INT_MAX), "solid coverage has more than 2^31 covered cells");
   require(buried.empty() || buried.size() == m, "buried flags must be empty or one per covered cell");
   require(bodyCount >= 0, "solid body count must be >= 0");
   require(bodies.size() == m * kSolidsPerCell && fractions.size() == m * kSolidsPerCell,
           "solid coverage needs " + std::to_string(kSolidsPerCell) + " (body, fraction) slots per covered cell");
   const long long n = shape().cells();
-  // Distinct cells: each covered cell is updated by one work item.
-  if ((long long)coveredMark_.size() != n) coveredMark_.assign(n, 0);
-  struct Unmark {  // leaves the marks clear whether the checks pass or throw
-    std::vector<std::uint8_t>& mark;
-    const std::vector<long long>& cells;
-    std::size_t marked = 0;
-    ~Unmark() { for (std::size_t e = 0; e < marked; ++e) mark[cells[e]] = 0; }
-  } unmark{coveredMark_, cells};
+  const long long lines = (long long)shape().ny * shape().nz;
+  require(lines < INT_MAX, "moving solids need a grid of fewer than 2^31 x-lines (ny nz)");
+  const long long nx = shape().nx;
+  // One pass checks the entries and finds where each x-line's entries
+  // start (the fluid kernel blends a line's covered cells after the line).
+  // (messages built only on failure: this loop runs over every covered cell each step)
+  lineStartHost_.resize(lines + 1);
+  long long line = 0, lineEnd = nx;  // the cells of line `line` lie below lineEnd
+  lineStartHost_[0] = 0;
   for (std::size_t e = 0; e < m; ++e) {
-    // (messages built only on failure: this loop runs over every covered cell each step)
-    if (!(cells[e] >= 0 && cells[e] < n && !coveredMark_[cells[e]]))
-      require(false, "covered cells must be distinct grid cells (entry " + std::to_string(e) + ", cell " +
-                         std::to_string(cells[e]) + ")");
-    coveredMark_[cells[e]] = 1;
-    unmark.marked = e + 1;
+    // Ascending, so distinct: each covered cell is updated by one work item.
+    if (!(cells[e] >= 0 && cells[e] < n && (e == 0 || cells[e] > cells[e - 1])))
+      require(false, "covered cells must be distinct grid cells in ascending order (entry " + std::to_string(e) +
+                         ", cell " + std::to_string(cells[e]) + ", grid of " + std::to_string(n) + " cells)");
+    for (; cells[e] >= lineEnd; lineEnd += nx) lineStartHost_[++line] = int(e);
     for (int s = 0; s < kSolidsPerCell; ++s) {
       const int b = bodies[e * kSolidsPerCell + s];
       const double eps = fractions[e * kSolidsPerCell + s];
@@ -436,6 +442,7 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
                            " must lie in [0, 1]");
     }
   }
+  while (line < lines) lineStartHost_[++line] = int(m);
   // Kept between calls and grown by half when short: a moving scene re-covers
   // every step, and allocating (and zero-filling) device views each time
   // would cost more than the coverage itself.
@@ -448,12 +455,15 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
     solidFractionsView_ = Kokkos::View<Real**, Kokkos::LayoutRight, MemSpace>(raw("solid_fractions"), capacity,
                                                                               kSolidsPerCell);
     buriedView_ = Kokkos::View<std::uint8_t*, MemSpace>(raw("buried_cells"), capacity);
-    coverage_ = {coveredCellsView_, coveringBodiesView_, solidFractionsView_, buriedView_};
+    coverage_ = {coveredCellsView_, lineStartView_, coveringBodiesView_, solidFractionsView_, buriedView_};
   }
+  if (lineStartView_.extent(0) != std::size_t(lines + 1))
+    lineStartView_ = Kokkos::View<int*, MemSpace>("covered_line_start", lines + 1);
   auto ch = Kokkos::create_mirror_view(coveredCellsView_);
   auto bh = Kokkos::create_mirror_view(coveringBodiesView_);
   auto fh = Kokkos::create_mirror_view(solidFractionsView_);
   auto uh = Kokkos::create_mirror_view(buriedView_);
+  auto lh = Kokkos::create_mirror_view(lineStartView_);
   for (std::size_t e = 0; e < m; ++e) {
     ch(e) = cells[e];
     uh(e) = buried.empty() ? 0 : buried[e];
@@ -462,10 +472,13 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
       fh(e, s) = fractions[e * kSolidsPerCell + s];
     }
   }
+  for (long long l = 0; l <= lines; ++l) lh(l) = lineStartHost_[l];
   Kokkos::deep_copy(coveredCellsView_, ch);
   Kokkos::deep_copy(coveringBodiesView_, bh);
   Kokkos::deep_copy(solidFractionsView_, fh);
   Kokkos::deep_copy(buriedView_, uh);
+  Kokkos::deep_copy(lineStartView_, lh);
+  coverage_.lineStart = lineStartView_;
   coveredCount_ = (long long)m;
   if (bodyCount != solidBodies_ || !loadSum_.extent(0)) {
     solidBodies_ = bodyCount;
@@ -474,6 +487,7 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
                Rows("solid_spins", bodyCount, 3)};
     loadSum_ = SolidLoadView("solid_loads", bodyCount, 6);
     loadScatter_ = SolidLoadScatter(loadSum_);
+    loadScatter_.reset_except(loadSum_);
     loadSteps_ = 0;
   }
 }
@@ -501,14 +515,22 @@ void FluidLattice::setSolidMotion(const std::vector<double>& centres, const std:
   }
 }
 
+// The kernels add into the ScatterView's copies step after step; they are
+// summed into loadSum_ only when read (two parallel launches per step less:
+// on a loaded machine each launch can wait milliseconds for a thread).
 std::vector<double> FluidLattice::solidLoads() const {
   if (!loadSum_.extent(0)) return {};
+  Kokkos::Experimental::contribute(loadSum_, loadScatter_);
+  loadScatter_.reset_except(loadSum_);
   auto h = toHost(loadSum_);
   return std::vector<double>(h.data(), h.data() + h.size());
 }
 
 void FluidLattice::resetSolidLoads() {
-  if (loadSum_.extent(0)) Kokkos::deep_copy(loadSum_, 0.0);
+  if (loadSum_.extent(0)) {
+    loadScatter_.reset_except(loadSum_);
+    Kokkos::deep_copy(loadSum_, 0.0);
+  }
   loadSteps_ = 0;
 }
 

@@ -79,7 +79,7 @@ class FluidLattice {
   double totalMass() const;
 
   // Moving solids (PartialSaturation.hpp), lattice units. The coverage lists
-  // the covered cells with kSolidsPerCell (body, fraction) slots each
+  // the covered cells, distinct and ascending, with kSolidsPerCell (body, fraction) slots each
   // (body -1: unused); bodyCount sizes the motion and load arrays. An empty
   // coverage switches the partially saturated kernel off.
   // `buried` (one flag per covered cell, or empty: none) marks cells whose
@@ -104,6 +104,9 @@ class FluidLattice {
   KernelVariant variant() const { return variant_; }
   // Benchmarks only: run a more general kernel than the scene needs.
   void forceVariant(KernelVariant v);
+  // Benchmarks only: step the same lattice with its moving solids left out
+  // (the coupling's cost, measured on the same memory as the fluid's).
+  void suspendSolids(bool suspended) { solidsSuspended_ = suspended; }
 
  private:
   void validate() const;
@@ -113,6 +116,8 @@ class FluidLattice {
   void launchSelected();
   template <class Collision, bool Forcing, bool LES, bool Walls>
   void launch();
+  template <class Kernel>
+  void configureFluidKernel(Kernel& k) const;
   void allocateVelocityFields();
   void checkDivergence();
 
@@ -124,7 +129,8 @@ class FluidLattice {
   VectorFieldView<Real> velocityOld_, velocityNew_;
   ScalarFieldView<Real> eddyViscosity_;
   CellIndexFlag firstDiverged_;
-  SolidCoverageViews<Real> coverage_;  // read-only views of the four below
+  SolidCoverageViews<Real> coverage_;  // read-only views of the five below
+  Kokkos::View<int*, MemSpace> lineStartView_;
   Kokkos::View<long long*, MemSpace> coveredCellsView_;
   Kokkos::View<int**, Kokkos::LayoutRight, MemSpace> coveringBodiesView_;
   Kokkos::View<Real**, Kokkos::LayoutRight, MemSpace> solidFractionsView_;
@@ -132,10 +138,12 @@ class FluidLattice {
   long long coveredCount_ = 0;  // entries of the views in use
   RigidMotionViews<Real> motion_;
   int solidBodies_ = 0;
-  std::vector<std::uint8_t> coveredMark_;  // scratch of setSolidCoverage's distinctness check
-  SolidLoadView loadSum_;
-  SolidLoadScatter loadScatter_;
+  std::vector<int> lineStartHost_;  // scratch of setSolidCoverage: first entry of each x-line
+  // mutable: solidLoads() sums the scatter copies into loadSum_ when read.
+  mutable SolidLoadView loadSum_;
+  mutable SolidLoadScatter loadScatter_;
   long long loadSteps_ = 0;
+  bool solidsSuspended_ = false;
   KernelVariant variant_;
   bool variantForced_ = false;
   long long steps_ = 0;

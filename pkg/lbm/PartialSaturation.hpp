@@ -26,11 +26,18 @@
 // would keep non-equilibrium populations alive for ever between a body and
 // a wall or body it touches, passing momentum through the contact.
 //
-// This kernel runs after the fluid kernel, over the covered cells only, and
-// overwrites them: a scene without moving solids never runs it.
+// This is the solids hook of StreamCollideKernel (its Solids parameter):
+// once the fluid kernel has collided and stored an x-line, the line's
+// covered cells are blended in place while their populations are still in
+// cache; a scene without moving solids compiles the kernel with NoSolids.
+// (The fluid kernel flags diverged cells; the blend of finite states with
+// bounded weights stays finite.)
 #include <Kokkos_ScatterView.hpp>
 
-#include "pkg/lbm/StreamCollideKernel.hpp"
+#include "pkg/common/Unroll.hpp"
+#include "pkg/lbm/Boundary.hpp"
+#include "pkg/lbm/Equilibrium.hpp"
+#include "pkg/lbm/LatticeViews.hpp"
 
 namespace rockscour::lbm {
 
@@ -38,10 +45,13 @@ namespace rockscour::lbm {
 // fractions (SolidCoverage, pkg/coupling).
 inline constexpr int kSolidsPerCell = 4;
 
-// Covered cells and who covers them, in lattice units. An unused slot has body -1.
+// Covered cells and who covers them, in lattice units. An unused slot has
+// body -1. Entries are sorted by cell index; those of x-line y + ny z are
+// lineStart(line) .. lineStart(line + 1) - 1.
 template <class Real>
 struct SolidCoverageViews {
-  Kokkos::View<const long long*, MemSpace> cell;                   // (entries)
+  Kokkos::View<const long long*, MemSpace> cell;                   // (entries), ascending
+  Kokkos::View<const int*, MemSpace> lineStart;                    // (ny nz + 1)
   Kokkos::View<const int**, Kokkos::LayoutRight, MemSpace> body;   // (entries, kSolidsPerCell)
   Kokkos::View<const Real**, Kokkos::LayoutRight, MemSpace> fraction;  // (entries, kSolidsPerCell)
   Kokkos::View<const std::uint8_t*, MemSpace> buried;  // (entries) neighbours all covered
@@ -63,9 +73,11 @@ using SolidLoadScatter =
     Kokkos::Experimental::ScatterView<double**, Kokkos::LayoutRight, ExecSpace,
                                       Kokkos::Experimental::ScatterSum>;
 
-template <class Real, class Collision, bool Forcing, bool LES, bool Walls>
-struct PartialSaturationKernel {
-  StreamCollideKernel<Real, Collision, Forcing, LES, Walls> fluid;
+// The Solids hook of StreamCollideKernel for moving bodies: who covers which
+// cell, the bodies' motions, the weighting and the load sums.
+template <class Real>
+struct PartialSaturation {
+  static constexpr bool present = true;
   SolidCoverageViews<Real> coverage;
   RigidMotionViews<Real> motion;
   Real tauMinusHalf;  // tau - 1/2 of the molecular viscosity
@@ -73,7 +85,8 @@ struct PartialSaturationKernel {
   SolidLoadScatter loads;
 
   // Arm x - X, the shortest one across periodic faces.
-  KOKKOS_INLINE_FUNCTION Real arm(int axis, int x, int body) const {
+  template <class Fluid>
+  KOKKOS_INLINE_FUNCTION Real arm(const Fluid& fluid, int axis, int x, int body) const {
     Real r = Real(x) - motion.centre(body, axis);
     if (fluid.pull.box.periodic(axis)) {
       const Real n = Real(fluid.pull.shape.extent(axis));
@@ -83,23 +96,36 @@ struct PartialSaturationKernel {
     return r;
   }
 
-  KOKKOS_INLINE_FUNCTION void operator()(const long long entry) const {
-    const long long cell = coverage.cell(entry);
+  // Blend the covered cells x0 <= x < x1 of line (y, z), which `fluid` has
+  // just collided and stored.
+  template <class Fluid>
+  KOKKOS_INLINE_FUNCTION void blendRange(const Fluid& fluid, int y, int z, int x0, int x1) const {
     const LatticeShape& sh = fluid.pull.shape;
-    if (Walls && fluid.pull.kinds(cell) == SolidCell) return;
-    const int x = int(cell % sh.nx), y = int((cell / sh.nx) % sh.ny), z = int(cell / ((long long)sh.nx * sh.ny));
-    Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
-    fluid.pull.gather(x, y, z, cell, f);
-    if (LES) fluid.velocityGradient(x, y, z, grad);
-    const bool diverged = fluid.collide(f, grad, fOut, u, nuT);
-
-    Real drho = 0, j[3] = {0, 0, 0};
-    for (int q = 0; q < d3q27::Q; ++q) {
-      drho += f[q];
-      j[0] += d3q27::cx(q) * f[q];
-      j[1] += d3q27::cy(q) * f[q];
-      j[2] += d3q27::cz(q) * f[q];
+    const long long line = y + (long long)sh.ny * z;
+    int lo = coverage.lineStart(line), hi = coverage.lineStart(line + 1);
+    if (lo == hi) return;
+    const long long first = line * sh.nx + x0, end = line * sh.nx + x1;
+    while (lo < hi) {  // first entry at or after x0 (one cell per work item on GPUs)
+      const int mid = (lo + hi) / 2;
+      if (coverage.cell(mid) < first) lo = mid + 1;
+      else hi = mid;
     }
+    for (int e = lo; e < coverage.lineStart(line + 1) && coverage.cell(e) < end; ++e)
+      blendCell(fluid, e, int(coverage.cell(e) - line * sh.nx), y, z);
+  }
+
+  template <class Fluid>
+  KOKKOS_INLINE_FUNCTION void blendCell(const Fluid& fluid, const long long entry, int x, int y, int z) const {
+    const long long cell = coverage.cell(entry);
+    if (Fluid::hasWalls && fluid.pull.kinds(cell) == SolidCell) return;
+    constexpr bool LES = Fluid::hasLES;
+    // The fluid kernel has just collided this cell from the same
+    // populations: its result f*_fluid (and, with LES, nu_t) is read back,
+    // still in cache, rather than recomputed.
+    Real f[d3q27::Q], drho, j[3], u[3];
+    fluid.pull.gather(x, y, z, cell, f);
+    fluid.moments(f, drho, j, u);
+    const Real nuT = LES ? fluid.les.eddyViscosity(cell) : Real(0);
     const Real rho = Real(1) + drho;
     const Real u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
 
@@ -117,15 +143,21 @@ struct PartialSaturationKernel {
     // f + Omega_s - feq(u_s), common to every body of the cell: the
     // non-equilibrium part of f reflected, or nothing in a buried cell.
     const bool buried = coverage.buried(entry);
+    // (Loops run over the direction pairs q, opposite(q), q <= 13 = rest.)
+    constexpr int pairs = d3q27::Q / 2 + 1;
     Real reflected[d3q27::Q];
-    for (int q = 0; q < d3q27::Q; ++q) {
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < pairs; ++q) {
       const int qbar = d3q27::opposite(q);
-      reflected[q] = buried ? Real(0)
-                            : f[qbar] - equilibriumDeviation(qbar, drho, rho, dotLattice(qbar, u[0], u[1], u[2]), u2);
+      Real eq, eqBar;
+      equilibriumDeviationPair(q, drho, rho, dotLattice(q, u[0], u[1], u[2]), u2, eq, eqBar);
+      reflected[q] = buried ? Real(0) : f[qbar] - eqBar;
+      reflected[qbar] = buried ? Real(0) : f[q] - eq;
     }
     Real blendedU[3] = {u[0], u[1], u[2]};
     Real bTotal = 0;
     Real solidPart[d3q27::Q];
+    ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) solidPart[q] = 0;
     auto load = loads.access();
     for (int s = 0; s < kSolidsPerCell; ++s) {
@@ -134,14 +166,19 @@ struct PartialSaturationKernel {
       const Real share = coverage.fraction(entry, s) * scale;
       const Real weight = linearWeighting ? share : share * relaxation / denominator;
       if (!(weight > Real(0))) continue;
-      const Real r[3] = {arm(0, x, b), arm(1, y, b), arm(2, z, b)};
+      const Real r[3] = {arm(fluid, 0, x, b), arm(fluid, 1, y, b), arm(fluid, 2, z, b)};
       const Real us[3] = {motion.velocity(b, 0) + motion.spin(b, 1) * r[2] - motion.spin(b, 2) * r[1],
                           motion.velocity(b, 1) + motion.spin(b, 2) * r[0] - motion.spin(b, 0) * r[2],
                           motion.velocity(b, 2) + motion.spin(b, 0) * r[1] - motion.spin(b, 1) * r[0]};
       const Real us2 = us[0] * us[0] + us[1] * us[1] + us[2] * us[2];
-      for (int q = 0; q < d3q27::Q; ++q)
-        solidPart[q] += weight * (reflected[q] +
-                                  equilibriumDeviation(q, drho, rho, dotLattice(q, us[0], us[1], us[2]), us2));
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < pairs; ++q) {
+        const int qbar = d3q27::opposite(q);
+        Real eq, eqBar;
+        equilibriumDeviationPair(q, drho, rho, dotLattice(q, us[0], us[1], us[2]), us2, eq, eqBar);
+        solidPart[q] += weight * (reflected[q] + eq);
+        if (qbar != q) solidPart[qbar] += weight * (reflected[qbar] + eqBar);
+      }
       // Force on the body: minus the momentum its share of the cell received,
       // sum c Omega_s = rho u_s + rho u - 2 j (bounce-back), rho u_s - j (buried).
       double F[3];
@@ -157,9 +194,9 @@ struct PartialSaturationKernel {
       load(b, 5) += double(r[0]) * F[1] - double(r[1]) * F[0];
       bTotal += weight;
     }
-    for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = (Real(1) - bTotal) * fOut[q] + solidPart[q];
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = (Real(1) - bTotal) * fluid.dst(q, cell) + solidPart[q];
     if (LES) fluid.storeVelocity(cell, blendedU, nuT);
-    if (diverged) Kokkos::atomic_fetch_min(&fluid.firstDiverged(), cell);
   }
 };
 

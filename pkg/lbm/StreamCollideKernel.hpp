@@ -4,7 +4,9 @@
 // Compile-time switches remove what a scene does not use:
 //   Forcing - body acceleration (Guo 2002),
 //   LES     - WALE eddy viscosity from the stored velocity field,
-//   Walls   - any non-periodic face or solid cell.
+//   Walls   - any non-periodic face or solid cell,
+//   Solids  - a hook that blends moving solids into the cells just stored
+//             (PartialSaturation.hpp); NoSolids compiles it away.
 #include "pkg/common/Math.hpp"
 #include "pkg/common/Pack.hpp"
 #include "pkg/lbm/Equilibrium.hpp"
@@ -31,8 +33,17 @@ struct EddyViscosityFields {
   Real cWale = Real(0.5);
 };
 
-template <class Real, class Collision, bool Forcing, bool LES, bool Walls>
+// The Solids hook of a scene without moving solids.
+struct NoSolids {
+  static constexpr bool present = false;
+  template <class Fluid>
+  KOKKOS_INLINE_FUNCTION void blendRange(const Fluid&, int, int, int, int) const {}
+};
+
+template <class Real, class Collision, bool Forcing, bool LES, bool Walls, class Solids = NoSolids>
 struct StreamCollideKernel {
+  using CollisionType = Collision;
+  static constexpr bool hasLES = LES, hasWalls = Walls;
   PullStreaming<Real, Walls> pull;
   PopulationView<Real> dst;
   Real omegaShear;          // 1/tau of the molecular viscosity
@@ -44,41 +55,47 @@ struct StreamCollideKernel {
   // Per x-line (index y + ny z): 1 if cells 1..nx-2 are all FluidInterior, so
   // the line takes the vectorised periodic path. Read only when Walls.
   Kokkos::View<const std::uint8_t*, MemSpace> lineInterior;
+  Solids solids;
 
   KOKKOS_INLINE_FUNCTION void operator()(const long long item) const {
     int x0, x1, y, z;
     pull.shape.decompose(item, x0, x1, y, z);
-    if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item))) {
+    if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item)))
       updateInteriorLine(y, z);
-      return;
-    }
-    for (int x = x0; x < x1; ++x) updateCell(x, y, z);
+    else
+      for (int x = x0; x < x1; ++x) updateCell(x, y, z);
+    // After the whole range is stored: the line path rewrites a few cells.
+    if (Solids::present) solids.blendRange(*this, y, z, x0, x1);
   }
 
   // Collision of gathered (zero-centred) populations f into fOut; u and nuT
   // are the velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
   // line). Returns true if some cell's state has diverged.
+  // Moments of gathered populations: drho = rho - 1, momentum j = sum c f and
+  // the velocity u = j / rho (+ g / 2 with Guo forcing, the half-step force).
   template <class T>
-  KOKKOS_FORCEINLINE_FUNCTION bool collide(const T f[d3q27::Q], const T grad[3][3],
-                                           T fOut[d3q27::Q], T u[3], T& nuT) const {
-    T drho = f[0], jx, jy, jz;
+  KOKKOS_FORCEINLINE_FUNCTION void moments(const T f[d3q27::Q], T& drho, T j[3], T u[3]) const {
+    drho = f[0];
     bool sx = false, sy = false, sz = false;
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
       if (q) drho += f[q];
-      addSigned(jx, sx, d3q27::cx(q), f[q]);
-      addSigned(jy, sy, d3q27::cy(q), f[q]);
-      addSigned(jz, sz, d3q27::cz(q), f[q]);
+      addSigned(j[0], sx, d3q27::cx(q), f[q]);
+      addSigned(j[1], sy, d3q27::cy(q), f[q]);
+      addSigned(j[2], sz, d3q27::cz(q), f[q]);
     }
+    const T inv = Real(1) / (Real(1) + drho);
+    for (int a = 0; a < 3; ++a) u[a] = Forcing ? j[a] * inv + Real(0.5) * pull.gravity[a] : j[a] * inv;
+  }
+
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION bool collide(const T f[d3q27::Q], const T grad[3][3],
+                                           T fOut[d3q27::Q], T u[3], T& nuT) const {
+    T drho, j[3];
+    moments(f, drho, j, u);
     const T rho = Real(1) + drho;
     const Real* g = pull.gravity;
-    const T inv = Real(1) / rho;
-    const T ux = Forcing ? jx * inv + Real(0.5) * g[0] : jx * inv;
-    const T uy = Forcing ? jy * inv + Real(0.5) * g[1] : jy * inv;
-    const T uz = Forcing ? jz * inv + Real(0.5) * g[2] : jz * inv;
-    u[0] = ux;
-    u[1] = uy;
-    u[2] = uz;
+    const T ux = u[0], uy = u[1], uz = u[2];
     const T u2 = ux * ux + uy * uy + uz * uz;
     const bool diverged = anyOutside(rho, Real(0), limits.rhoMax) |
                           anyOutside(u2, Real(-1), limits.speed2Max);

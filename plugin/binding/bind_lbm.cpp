@@ -211,7 +211,9 @@ void bindLbm(py::module_& m) {
                              "cells partially saturated by moving solids")
       .def_property_readonly("variant", &FluidLattice::variant)
       .def("force_variant", &FluidLattice::forceVariant,
-           "Benchmarks: run a kernel compiled with more features than the scene uses.");
+           "Benchmarks: run a kernel compiled with more features than the scene uses.")
+      .def("suspend_solids", &FluidLattice::suspendSolids, py::arg("suspended"),
+           "Benchmarks: step without the moving solids (same lattice, same memory) to time the coupling.");
 
   py::class_<LatticeUnits>(m, "LatticeUnits", "Conversion factors between lattice and SI units.")
       .def_readonly("dx", &LatticeUnits::dx)

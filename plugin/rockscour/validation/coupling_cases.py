@@ -137,12 +137,16 @@ def _uniform(fluid, velocity):
 
 # --------------------------------------------------------------------------- a. sphere array
 
-def sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7, collision="mrt", gravity=1e-6,
+def sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7, collision="mrt", reynolds=0.1, gravity=None,
                       subsamples=4, chunk=None, rel_tol=1e-4, max_steps=60000, start_at_guess=True,
                       weighting="holdych"):
     """Stokes drag of a simple cubic array: one sphere of radius ``radius_ratio * cells``
     at the centre of a periodic cube of ``cells``^3, fluid driven by a body force g
-    along x (the fluid share of each cell only, as the coupling applies it).
+    along x (the fluid share of each cell only, as the coupling applies it): g, or by
+    default the g that makes Re = 2 R U / nu = ``reynolds`` if K were the reference's
+    (g = 3 pi nu^2 K Re / L^3), the same creeping flow at every resolution (a fixed g
+    gives U ~ L^2: Re 2.4 at L = 60 for g = 1e-6; at L = 24, Re 2.5 raises K by 0.75 %
+    over Re 0.1).
 
     The force per sphere of the pressure-driven array (Zick & Homsy's F = -dp/dx L^3,
     with -dp/dx = rho g here) includes the 'buoyancy' of the mean pressure gradient on
@@ -158,15 +162,22 @@ def sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7, collision="mrt", grav
     L = int(cells)
     R = radius_ratio * L
     nu = _nu(tau)
-    f = Fluid((L, L, L), dx=1.0, nu=nu, rho=1.0, dt=1.0, gravity=(gravity, 0.0, 0.0), collision=collision,
-              solid_weighting=weighting)
     c = 4.0 / 3.0 * math.pi * R ** 3 / L ** 3
     stokes = 6 * math.pi * nu * R  # times U
+    if gravity is None:
+        gravity = 3 * math.pi * nu * nu * sangani_acrivos_k(c) * reynolds / L ** 3
+    f = Fluid((L, L, L), dx=1.0, nu=nu, rho=1.0, dt=1.0, gravity=(gravity, 0.0, 0.0), collision=collision,
+              solid_weighting=weighting)
     if start_at_guess:
-        # Uniform start at the mean velocity the reference K predicts: skips most of the
-        # slow spin-up of the mean flow (time constant L^3 / (6 pi nu R K)); the steady
-        # state of this linear problem does not depend on the start.
-        _uniform(f, (gravity * L ** 3 / (stokes * sangani_acrivos_k(c)), 0.0, 0.0))
+        # Start with the mean velocity the reference K predicts (uniform outside the
+        # sphere, at rest inside): skips most of the slow spin-up of the mean flow (time
+        # constant L^3 / (6 pi nu R K), 6700 steps at L = 60); the steady state of this
+        # linear problem does not depend on the start.
+        x = np.arange(L) + 0.5 - L / 2
+        outside = (x[:, None, None] ** 2 + x[None, :, None] ** 2 + x[None, None, :] ** 2) > R * R
+        u = np.zeros((3, L, L, L))
+        u[0][outside] = gravity * L ** 3 / (stokes * sangani_acrivos_k(c)) * L ** 3 / outside.sum()
+        f.initialise(velocity=u)
     cpl = f.couple(subsamples=subsamples)
     cpl.add_sphere(R)
     _states(cpl, (L / 2, L / 2, L / 2))
@@ -183,7 +194,7 @@ def sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7, collision="mrt", grav
     ref = sangani_acrivos_k(c)
     return {"case": "sphere_array_drag", "cells": L, "radius": R, "diameter_cells": 2 * R,
             "solid_fraction": c, "tau": tau, "collision": collision, "weighting": weighting,
-            "k": run["value"], "k_ref": ref, "error": run["value"] / ref - 1,
+            "gravity": gravity, "k": run["value"], "k_ref": ref, "error": run["value"] / ref - 1,
             "k_raw": force / (stokes * u), "k_driving": gravity * L ** 3 / (stokes * u),
             "force": force, "velocity": u, "reynolds": 2 * R * u / nu,
             "force_balance": force / (gravity * (L ** 3 - cpl.covered_volume(0))),
