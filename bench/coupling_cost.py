@@ -11,7 +11,7 @@ Per fluid step the coupling costs
 timed as: t(set_states) and t(advance(1)) - t(fluid step alone), on one
 lattice stepping alternately without its bodies (suspend_solids) and with
 them, one step each, so both runs see the same memory and the same machine
-load (two separate lattices differed by up to 30 % in plain step time:
+load (two separate lattices differed by 18-36 % in plain step time:
 page placement); medians over the step pairs. Share = coupling / fluid.
 Target (issue 5): <= 20 % at 100 blocks.
 
