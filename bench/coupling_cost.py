@@ -6,7 +6,7 @@ and spin, so every body is re-covered at every step), N = 1, 100, 1000.
 Per fluid step the coupling costs
 
     coverage  SolidCoverage update of the moved bodies + upload to the lattice
-    psm       the partially saturated kernel over the covered cells, forces and torques
+    psm       the partially saturated hook of the fluid kernel on the covered cells, forces and torques
 
 timed as: t(set_states) and t(advance(1)) - t(fluid step alone), on one
 lattice stepping alternately without its bodies (suspend_solids) and with

@@ -81,7 +81,7 @@ class FluidLattice {
   // Moving solids (PartialSaturation.hpp), lattice units. The coverage lists
   // the covered cells, distinct and ascending, with kSolidsPerCell (body, fraction) slots each
   // (body -1: unused); bodyCount sizes the motion and load arrays. An empty
-  // coverage switches the partially saturated kernel off.
+  // coverage compiles the fluid kernel without its partially saturated hook.
   // `buried` (one flag per covered cell, or empty: none) marks cells whose
   // neighbours are all covered: their populations are reset to the solids'
   // equilibrium (PartialSaturation.hpp).
