@@ -36,6 +36,18 @@ message(STATUS "rockscour: Eigen ${Eigen3_VERSION}, VTK ${VTK_VERSION}, OpenMP $
 file(GLOB_RECURSE ROCKSCOUR_CORE_SOURCES CONFIGURE_DEPENDS
   "${CMAKE_CURRENT_SOURCE_DIR}/pkg/*.cpp")
 
+# The fused fluid kernel's specialisations, one unit per collision model and
+# forcing choice (pkg/lbm/FluidStepLaunch.hpp), so `-j` compiles them side by side.
+foreach(_rs_collision IN ITEMS MrtSuga BgkCollision)
+  foreach(_rs_forcing IN ITEMS false true)
+    set(ROCKSCOUR_STEP_COLLISION ${_rs_collision})
+    set(ROCKSCOUR_STEP_FORCING ${_rs_forcing})
+    set(_rs_unit "${CMAKE_CURRENT_BINARY_DIR}/generated/FluidStep_${_rs_collision}_${_rs_forcing}.cpp")
+    configure_file("${CMAKE_CURRENT_SOURCE_DIR}/pkg/lbm/FluidStepInstance.cpp.in" "${_rs_unit}" @ONLY)
+    list(APPEND ROCKSCOUR_CORE_SOURCES "${_rs_unit}")
+  endforeach()
+endforeach()
+
 if(ROCKSCOUR_CORE_SOURCES)
   add_library(rockscour_core STATIC ${ROCKSCOUR_CORE_SOURCES})
   set_target_properties(rockscour_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

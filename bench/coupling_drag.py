@@ -11,7 +11,9 @@ sphere diameter D).
           coupling's (and the fit's).
   stream  drag coefficient of a sphere in a uniform stream at Re (default 10),
           quarter duct with free-slip walls, against Schiller & Naumann
-          (coupling_cases.sphere_drag): the error includes the duct's confinement.
+          (coupling_cases.sphere_drag), in the duct the tests use at that Re
+          (coupling_cases.SPHERE_DRAG_DUCTS; sizes in D, so only the resolution
+          changes): the error includes the duct's confinement.
 
 Each resolution runs to a steady state (relative change of K or Cd per chunk
 below --rel-tol twice in a row); wall time is the time loop only.
@@ -56,14 +58,15 @@ def run_case(a, d, cases):
                                     rel_tol=a.rel_tol or 1e-4, max_steps=60000)
         r["value"], r["reference"] = r["k"], r["k_ref"]
     else:
-        r = cases.sphere_drag(a.re, diameter=d, rel_tol=a.rel_tol or 5e-4)
+        r = cases.sphere_drag(a.re, diameter=d, rel_tol=a.rel_tol or 5e-4, **cases.SPHERE_DRAG_DUCTS.get(a.re, {}))
         r["value"], r["reference"] = r["cd"], r["cd_ref"]
     return r
 
 
 def main():
     a = parse_args()
-    json_path, png_path, threads = C.start_run(f"{NAME}" if a.case == "array" else f"{NAME}_{a.case}", a)
+    name = NAME if a.case == "array" else f"{NAME}_{a.case}_re{a.re:g}"
+    json_path, png_path, threads = C.start_run(name, a)
     C.core()
     from rockscour.validation import coupling_cases as cases
     print(f"coupling_drag: {threads} thread(s), case {a.case}, D = {a.diameters}", flush=True)
@@ -115,16 +118,16 @@ def main():
         print("Richardson from the finest three values: differences not monotone, no order")
     if any(r["caveat"] for r in rows):
         print("CAVEAT: see the caveat column (machine load or a run that did not reach steady state).")
-    C.write_json(NAME, {"args": {k: v for k, v in vars(a).items() if k != "worker_json"},
+    C.write_json(name, {"args": {k: v for k, v in vars(a).items() if k != "worker_json"},
                                   "threads": threads, "rows": rows, "observed_order": order,
                                   "error_vs_time_slope": cost_slope, "richardson_order": rich_order,
                                   "richardson_extrapolated": extrapolated,
                                   "richardson_error": (extrapolated / rows[-1]["reference"] - 1
                                                        if extrapolated is not None else None)}, json_path)
-    plot(a, rows, order, png_path)
+    plot(a, rows, order, name, png_path)
 
 
-def plot(a, rows, order, png_path):
+def plot(a, rows, order, name, png_path):
     plt = C.pyplot()
     fig, (ax_d, ax_t) = plt.subplots(1, 2, figsize=(10.5, 4.2))
     ds = [r["diameter_cells"] for r in rows]
@@ -146,7 +149,7 @@ def plot(a, rows, order, png_path):
     ax_d.legend(fontsize=8)
     fig.suptitle(f"Partially saturated cells, fixed sphere: {what}", fontsize=10)
     fig.tight_layout()
-    C.save_figure(fig, NAME, png_path)
+    C.save_figure(fig, name, png_path)
 
 
 if __name__ == "__main__":

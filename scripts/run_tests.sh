@@ -10,8 +10,18 @@ cd "$REPO"
 
 bash "$REPO/scripts/setup.sh" || { rc=$?; echo "ERROR [run_tests]: setup.sh failed (rc=$rc)" >&2; exit "$rc"; }
 
-echo "==> [run_tests] /usr/bin/python3 -m pytest tests -v $*"
-/usr/bin/python3 -m pytest tests -v "$@"
+# The single-precision configuration is built here, as set-up, so its test
+# times only what it checks. A failed build is left for that test to report.
+echo "==> [run_tests] single-precision build (scripts/build_single_precision.sh)"
+t=$SECONDS
+if bash "$REPO/scripts/build_single_precision.sh" > "${ROCKSCOUR_BUILD_DIR:-$REPO/build}/single_precision_build.log" 2>&1; then
+    echo "    [run_tests] single-precision build done in $((SECONDS - t)) s"
+else
+    echo "    [run_tests] single-precision build FAILED (see tests/test_single_precision.py)"
+fi
+
+echo "==> [run_tests] /usr/bin/python3 -m pytest tests -v --durations=25 $*"
+/usr/bin/python3 -m pytest tests -v --durations=25 "$@"
 rc=$?
 if [[ $rc -eq 5 ]]; then
     echo "ERROR [run_tests]: pytest collected no tests (rc 5) -> failing" >&2

@@ -15,6 +15,24 @@ os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 import pytest  # noqa: E402
 
+# Long validation runs (minutes to tens of minutes each: resolutions the suite's
+# budget cannot hold) are marked ``long`` and run only with ROCKSCOUR_LONG_TESTS=1;
+# docs/validation.md quotes their last output.
+LONG_TESTS = os.environ.get("ROCKSCOUR_LONG_TESTS") == "1"
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "long: long validation run, needs ROCKSCOUR_LONG_TESTS=1")
+
+
+def pytest_collection_modifyitems(config, items):
+    if LONG_TESTS:
+        return
+    skip = pytest.mark.skip(reason="long validation run: set ROCKSCOUR_LONG_TESTS=1")
+    for item in items:
+        if "long" in item.keywords:
+            item.add_marker(skip)
+
 FACE_INDEX = {"x-": 0, "x+": 1, "y-": 2, "y+": 3, "z-": 4, "z+": 5}
 
 

@@ -6,8 +6,8 @@ Torczynski 1998 with Holdych's weighting, MRT) against published drag and torque
   b. sphere spinning in still fluid, torque against 8 pi mu R^3 omega with the
      periodic-image factor 1/(1 - c), two box sizes            within 5 %
   c. fixed sphere in a uniform stream, Cd against Schiller & Naumann:
-     Re 10 within 5 %; Re 100 within 10 % (D = 12 is 7.5 % high; the error
-     falls about as 1/D, and 5 % needs D ~ 20-30: beyond this file's budget)
+     Re 1 and 10 within 5 % (D = 8); Re 100 falling with D = 8, 10, 12 and
+     within 10 % at 12, within 5 % at D = 24 (a long run: ROCKSCOUR_LONG_TESTS=1)
   d. an irregular hexahedron held in a duct flow at a = 6, 8, 10 cells:
      observed order in (0.5, 3), finest two within 4 %
 
@@ -17,6 +17,8 @@ build. bench/coupling_drag.py has the drag error against run time at D = 8..24.
 Each test prints what it measured.
 """
 import math
+
+import pytest
 
 from rockscour.validation import coupling_cases as C
 
@@ -70,36 +72,63 @@ def test_rotating_sphere_torque_within_5_percent():
 
 # --------------------------------------------------------------------------- c
 
-SPHERE_DRAG = {
-    # Quarter ducts (free-slip symmetry planes through the centre), sizes in D.
-    # Re 10: D = 8, duct 12 D wide, inlet 7 D before, outlet 5 D behind: Cd +3.2 %
-    #   (+0.6 % against Clift-Grace-Weber). Confinement adds ~+1 % (a 16 D wide duct
-    #   gives -0.35 %, a 10 D long inlet -0.2 %); D = 8 -> 12 raises Cd by 0.9 %.
-    10: dict(diameter=8.0, half_width=6.0, upstream=7.0, downstream=5.0),
-    # Re 100: D = 12, duct 6 D wide, inlet 5 D, outlet 5 D: Cd +7.5 %. In a 6 D duct
-    #   with a 3 D inlet: D = 8, 12, 16 give +12.3, +8.8, +7.1 % (first order in 1/D,
-    #   extrapolating to ~+2.4 %, mostly that duct's confinement).
-    100: dict(diameter=12.0, half_width=3.0, upstream=5.0, downstream=5.0),
-}
-TOLERANCE = {10: 0.05, 100: 0.10}
-
-
-def test_sphere_drag_schiller_naumann_re10():
-    check_sphere_drag(10)
-
-
-def test_sphere_drag_schiller_naumann_re100():
-    check_sphere_drag(100)
-
-
-def check_sphere_drag(re):
-    r = C.sphere_drag(re, rel_tol=1e-3 if re < 100 else 2e-3, **SPHERE_DRAG[re])
+def check_sphere_drag(r):
     print()
     show(r, ["reynolds", "diameter_cells", "tau", "u_lattice", "domain", "full_duct_diameters", "blockage",
              "cd", "cd_ref", "error", "cd_cgw", "error_cgw", "steps", "seconds", "drift"])
     assert r["converged"]
     assert r["u_lattice"] * math.sqrt(3) <= 0.1  # Mach
-    assert abs(r["error"]) < TOLERANCE[re]
+
+
+def test_sphere_drag_schiller_naumann_re1():
+    """D = 8, tau = 1 (U = 0.021), duct 12 D wide, 7 D inlet, 5 D outlet: Cd = 27.20,
+    -1.4 % (+0.2 % against Clift-Grace-Weber, whose curve lies 1.6 % below
+    Schiller-Naumann at Re 1). Two errors of about 4-5 % make it, in opposite
+    directions (measured): the duct's confinement, Cd falls 1.6 % when the duct is
+    16 D wide (+3.7 % at 12 D if it falls as 1/width^2, Oseen-screened), and the
+    resolution, Cd rises 1.8 % from D = 8 to 10 (about -5 % at D = 8 if second
+    order, as the sphere array's Stokes drag converges; at tau = 1 the partially
+    saturated sphere acts small, docs/validation.md)."""
+    r = C.sphere_drag(1.0, diameter=8.0, rel_tol=1e-3, **C.SPHERE_DRAG_DUCTS[1])
+    check_sphere_drag(r)
+    assert abs(r["error"]) < 0.05
+
+
+def test_sphere_drag_schiller_naumann_re10():
+    """D = 8, tau 0.62, duct 12 D wide: Cd +3.2 % (+0.6 % against Clift-Grace-Weber).
+    Confinement adds ~+1 % (a 16 D wide duct gives -0.35 %, a 10 D long inlet
+    -0.2 %); D = 8 -> 12 raises Cd by 0.9 %."""
+    r = C.sphere_drag(10.0, diameter=8.0, rel_tol=1e-3, **C.SPHERE_DRAG_DUCTS[10])
+    check_sphere_drag(r)
+    assert abs(r["error"]) < 0.05
+
+
+RE100_SERIES = (8.0, 10.0, 12.0)
+
+
+def test_sphere_drag_schiller_naumann_re100_falls_with_resolution():
+    """Re 100 (tau 0.512-0.518, U = 0.05), duct 6 D wide, 5 D inlet and outlet, D = 8,
+    10, 12, each from the previous one's flow: Cd +10.8, +8.8, +7.4 %, falling with
+    D (the boundary layer, ~D/10 thick, is one cell at D = 10). Within 10 % here;
+    within 5 % needs D ~ 24: test_sphere_drag_schiller_naumann_re100_at_d24 (long).
+    The observed order from these three (0.5) is too uncertain to extrapolate on."""
+    rs, order, extrapolated = C.sphere_drag_series(100.0, RE100_SERIES, rel_tol=1e-3, **C.SPHERE_DRAG_DUCTS[100])
+    for r in rs:
+        check_sphere_drag(r)
+    print(f"  observed order {order}, Richardson-extrapolated Cd {extrapolated}")
+    errors = [r["error"] for r in rs]
+    assert all(e > 0 for e in errors)
+    assert all(b < a - 0.005 for a, b in zip(errors, errors[1:]))  # each refinement lowers Cd by > 0.5 %
+    assert errors[-1] < 0.10
+
+
+@pytest.mark.long
+def test_sphere_drag_schiller_naumann_re100_at_d24():
+    """Re 100 at D = 24 (tau 0.536) in the same duct, from the D = 12 flow: within 5 %."""
+    rs, _, _ = C.sphere_drag_series(100.0, (12.0, 24.0), rel_tol=5e-4, **C.SPHERE_DRAG_DUCTS[100])
+    for r in rs:
+        check_sphere_drag(r)
+    assert abs(rs[-1]["error"]) < 0.05
 
 
 # --------------------------------------------------------------------------- d

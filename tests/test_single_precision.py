@@ -1,7 +1,9 @@
 """The single-precision build option (ROCKSCOUR_SINGLE_PRECISION) builds,
-and its fluid still converges. Configures a second build in
-<build>/float whose module goes to <build>/float/python/rockscour (the Python
-files are linked from plugin/), then runs the analytic cases there."""
+and its fluid still converges. scripts/build_single_precision.sh builds it in
+<build>/float, its module in <build>/float/python/rockscour (the Python files
+are linked from plugin/); scripts/run_tests.sh has run it before the suite, so
+here it is an incremental no-op unless the sources changed. Then the analytic
+cases run there."""
 import os
 import subprocess
 import sys
@@ -10,8 +12,7 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MAIN_BUILD = os.environ.get("ROCKSCOUR_BUILD_DIR", os.path.join(REPO, "build"))
-FLOAT_BUILD = os.path.join(MAIN_BUILD, "float")
-PACKAGE = os.path.join(FLOAT_BUILD, "python", "rockscour")
+PACKAGE = os.path.join(MAIN_BUILD, "float", "python", "rockscour")
 
 CHECK = r"""
 import sys
@@ -28,18 +29,8 @@ for case, ns in (("poiseuille", (8, 16, 32)), ("taylor_green", (16, 24, 32))):
 
 
 def build_float():
-    tarball = os.path.join(MAIN_BUILD, "_deps", "download", "pykokkos-base-0.0.7.tar.gz")
-    args = ["cmake", "-S", REPO, "-B", FLOAT_BUILD, "-DROCKSCOUR_SINGLE_PRECISION=ON",
-            f"-DROCKSCOUR_MODULE_DIR={PACKAGE}", "-DROCKSCOUR_BUILD_TESTS=OFF"]
-    if os.path.exists(tarball):
-        args.append(f"-DROCKSCOUR_KOKKOS_SDIST={tarball}")
-    subprocess.run(args, check=True, capture_output=True, text=True)
-    subprocess.run(["cmake", "--build", FLOAT_BUILD, "-j2", "--target", "_core"],
+    subprocess.run(["bash", os.path.join(REPO, "scripts", "build_single_precision.sh")],
                    check=True, capture_output=True, text=True)
-    for name in ("__init__.py", "fluid.py", "validation"):
-        link = os.path.join(PACKAGE, name)
-        if not os.path.lexists(link):
-            os.symlink(os.path.join(REPO, "plugin", "rockscour", name), link)
 
 
 def test_single_precision_build_converges():

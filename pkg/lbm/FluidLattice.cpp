@@ -6,7 +6,7 @@
 #include <sstream>
 #include <type_traits>
 
-#include "pkg/lbm/BgkCollision.hpp"
+#include "pkg/lbm/FluidStepLaunch.hpp"
 #include "pkg/lbm/FieldKernels.hpp"
 
 namespace rockscour::lbm {
@@ -256,59 +256,6 @@ void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Re
   }
   Kokkos::deep_copy(firstDiverged_, noCell);
   steps_ = 0;
-}
-
-template <class Collision, bool... Chosen>
-void FluidLattice::launchSelected() {
-  constexpr std::size_t k = sizeof...(Chosen);
-  if constexpr (k == 3) {
-    launch<Collision, Chosen...>();
-  } else {
-    const bool flag = k == 0 ? variant_.forcing : (k == 1 ? variant_.les : variant_.walls);
-    if (flag) launchSelected<Collision, Chosen..., true>();
-    else launchSelected<Collision, Chosen..., false>();
-  }
-}
-
-template <class Kernel>
-void FluidLattice::configureFluidKernel(Kernel& k) const {
-  k.pull.src = fSrc_;
-  k.pull.shape = settings_.shape;
-  k.pull.box = settings_.box;
-  k.pull.kinds = kinds_;
-  k.lineInterior = lineInterior_;
-  for (int a = 0; a < 3; ++a) k.pull.gravity[a] = Real(settings_.gravity[a]);
-  k.dst = fDst_;
-  k.omegaShear = Real(1.0 / settings_.tau);
-  k.nuMolecular = Real((settings_.tau - 0.5) / 3.0);
-  if constexpr (std::is_same_v<typename Kernel::CollisionType, MrtSuga<Real>>) k.rates = settings_.mrtRates;
-  k.limits = settings_.limits;
-  k.firstDiverged = firstDiverged_;
-  if (Kernel::hasLES) {
-    k.les.velocityOld = velocityOld_;
-    k.les.velocityNew = velocityNew_;
-    k.les.eddyViscosity = eddyViscosity_;
-    k.les.cWale = Real(settings_.les ? settings_.cWale : 0.0);
-  }
-}
-
-template <class Collision, bool Forcing, bool LES, bool Walls>
-void FluidLattice::launch() {
-  const long long items = settings_.shape.workItems();
-  if (coveredCount_ && !solidsSuspended_) {
-    StreamCollideKernel<Real, Collision, Forcing, LES, Walls, PartialSaturation<Real>> k;
-    configureFluidKernel(k);
-    k.solids = {coverage_, motion_, Real(settings_.tau - 0.5),
-                settings_.solidWeighting == SolidWeighting::Linear, loadScatter_};
-    Kokkos::parallel_for("lbm_stream_collide_solids", HostRange(0, items), k);
-    ++loadSteps_;
-  } else {
-    StreamCollideKernel<Real, Collision, Forcing, LES, Walls> k;
-    configureFluidKernel(k);
-    Kokkos::parallel_for("lbm_stream_collide", HostRange(0, items), k);
-  }
-  std::swap(fSrc_, fDst_);
-  if (LES) std::swap(velocityOld_, velocityNew_);
 }
 
 void FluidLattice::step(long long n) {

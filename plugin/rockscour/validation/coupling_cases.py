@@ -135,6 +135,17 @@ def _uniform(fluid, velocity):
     fluid.initialise(velocity=u)
 
 
+def _start(fluid, velocity, start):
+    """Uniform ``velocity``, or ``start`` = (velocity / |velocity|, density) fields of
+    the same box at another resolution, resampled to this grid."""
+    if start is None:
+        _uniform(fluid, velocity)
+        return
+    nx, ny, nz = fluid.shape
+    scaled, density = (_resample(field, (nz, ny, nx)) for field in start)
+    fluid.initialise(velocity=scaled * float(np.linalg.norm(velocity)), density=density)
+
+
 # --------------------------------------------------------------------------- a. sphere array
 
 def sphere_array_drag(cells=24, radius_ratio=0.2, tau=0.7, collision="mrt", reynolds=0.1, gravity=None,
@@ -260,7 +271,7 @@ def rotating_sphere_torque(radius=8.0, cells=32, tau=0.8, collision="mrt", surfa
 
 def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, upstream=7.0,
                 downstream=8.0, collision="mrt", subsamples=4, chunk=None, rel_tol=5e-4,
-                max_steps=60000, weighting="holdych"):
+                max_steps=60000, weighting="holdych", start=None, keep_fields=False):
     """Drag coefficient of a fixed sphere in a uniform stream U along x against
     Schiller & Naumann. Duct: velocity inlet at x = 0 (``upstream`` diameters before
     the centre), pressure outlet ``downstream`` diameters behind it, free-slip side
@@ -271,8 +282,11 @@ def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, u
     U = u_lattice unless the viscosity nu = U D / Re would give tau > tau_max, then
     U is lowered to keep tau = tau_max. Confinement (side walls, inlet) raises the
     drag. At Re 10 the partially saturated sphere acts slightly small (Cd rises with
-    D); at Re 100 (tau ~ 0.52) Cd is high and falls about as 1/D. Sizes of both in
-    tests/test_coupling_validation.py."""
+    D); at Re 100 (tau ~ 0.52) Cd is high and falls about as 1/D. The ducts the
+    tests use: SPHERE_DRAG_DUCTS.
+
+    ``start`` and ``keep_fields`` as in fixed_block_force (a warm start from another
+    resolution's steady fields; only the time to the steady state depends on it)."""
     D = float(diameter)
     U = float(u_lattice)
     nu = U * D / re
@@ -286,7 +300,7 @@ def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, u
     f = Fluid((nx, ny, nz), dx=1.0, nu=nu, rho=1.0, dt=1.0, collision=collision, solid_weighting=weighting,
               boundaries={"x-": ("velocity_inlet", (U, 0.0, 0.0)), "x+": ("pressure_outlet", 0.0),
                           "y-": "free_slip", "y+": "free_slip", "z-": "free_slip", "z+": "free_slip"})
-    _uniform(f, (U, 0.0, 0.0))
+    _start(f, (U, 0.0, 0.0), start)
     cpl = f.couple(subsamples=subsamples)
     cpl.add_sphere(D / 2)
     _states(cpl, (x0, 0.0, 0.0))
@@ -296,7 +310,8 @@ def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, u
     run = run_to_steady(cpl, lambda: 4.0 * cpl.forces[0, 0] / dynamic, chunk, rel_tol, max_steps)
     ref = schiller_naumann_cd(re)
     cells = nx * ny * nz
-    return {"case": "sphere_drag", "reynolds": re, "diameter_cells": D, "u_lattice": U, "tau": tau,
+    fields = {"fields": (f.velocity() / U, f.density())} if keep_fields else {}
+    return {**fields, "case": "sphere_drag", "reynolds": re, "diameter_cells": D, "u_lattice": U, "tau": tau,
             "collision": collision, "weighting": weighting, "domain": [nx, ny, nz],
             "full_duct_diameters": [upstream + downstream, 2 * half_width, 2 * half_width],
             "upstream": upstream, "downstream": downstream, "half_width": half_width,
@@ -306,6 +321,15 @@ def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, u
             "steps": run["steps"], "seconds": run["seconds"], "cells": cells,
             "cell_updates": cells * run["steps"], "chunk": chunk,
             "converged": run["converged"], "drift": run["drift"], "tail": run["tail"]}
+
+
+# Quarter ducts of the tests (free-slip symmetry planes through the centre), sizes in
+# sphere diameters D; tests/test_coupling_validation.py has what each gives.
+SPHERE_DRAG_DUCTS = {
+    1: dict(half_width=6.0, upstream=7.0, downstream=5.0),
+    10: dict(half_width=6.0, upstream=7.0, downstream=5.0),
+    100: dict(half_width=3.0, upstream=5.0, downstream=5.0),
+}
 
 
 # --------------------------------------------------------------------------- d. block in a duct
@@ -343,11 +367,7 @@ def fixed_block_force(resolution, reynolds=5.0, tau=0.7, collision="mrt", subsam
     f = Fluid((nx, ny, nz), dx=1.0, nu=nu, rho=1.0, dt=1.0, collision=collision, solid_weighting=weighting,
               boundaries={"x-": ("velocity_inlet", (U, 0.0, 0.0)), "x+": ("pressure_outlet", 0.0),
                           "y-": "free_slip", "y+": "free_slip", "z-": "free_slip", "z+": "free_slip"})
-    if start is None:
-        _uniform(f, (U, 0.0, 0.0))
-    else:
-        velocity, density = (_resample(field, (nz, ny, nx)) for field in start)
-        f.initialise(velocity=velocity * U, density=density)
+    _start(f, (U, 0.0, 0.0), start)
     normals, offsets = irregular_hexahedron()
     cpl = f.couple(subsamples=subsamples)
     cpl.add_polyhedron(normals, offsets * a)
@@ -417,16 +437,31 @@ def _resample(field, shape):
     return out
 
 
-def fixed_block_series(resolutions, warm_start=False, **kwargs):
-    """fixed_block_force at increasing resolutions, each (with warm_start) starting
-    from the previous one's steady fields; returns (results, observed order,
-    Richardson-extrapolated Cd) from the last three."""
+def resolution_series(case, resolutions, value="cd", warm_start=False, **kwargs):
+    """``case(n, start=..., keep_fields=..., **kwargs)`` at increasing resolutions n,
+    each (with warm_start) starting from the previous one's steady fields; returns
+    (results, observed order, Richardson-extrapolated ``value``) from the last three."""
     results, start = [], None
     for n in sorted(resolutions):
-        r = fixed_block_force(n, start=start, keep_fields=warm_start, **kwargs)
+        r = case(n, start=start, keep_fields=warm_start, **kwargs)
         start = r.pop("fields", None)
+        r["resolution"] = n
         r["warm_start"] = bool(results) and warm_start
         results.append(r)
-    order, extrapolated = (observed_order([r["cd"] for r in results[-3:]], [r["resolution"] for r in results[-3:]])
+    last = results[-3:]
+    order, extrapolated = (observed_order([r[value] for r in last], [r["resolution"] for r in last])
                            if len(results) >= 3 else (None, None))
     return results, order, extrapolated
+
+
+def fixed_block_series(resolutions, warm_start=False, **kwargs):
+    """fixed_block_force at increasing resolutions a (resolution_series)."""
+    return resolution_series(fixed_block_force, resolutions, warm_start=warm_start, **kwargs)
+
+
+def sphere_drag_series(re, diameters, warm_start=True, **kwargs):
+    """sphere_drag at increasing diameters D in cells, in the same duct (in units of
+    D), each from the previous one's steady flow (resolution_series): (results,
+    observed order, Richardson-extrapolated Cd)."""
+    return resolution_series(lambda d, **kw: sphere_drag(re, diameter=d, **kw), diameters,
+                             warm_start=warm_start, **kwargs)
