@@ -20,7 +20,7 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument(message);
 }
 
-using HostRange = Kokkos::RangePolicy<ExecSpace, Kokkos::IndexType<long long>>;
+using HostRange = launch_detail::CellRange;  // FluidStepLaunch.hpp
 
 template <class View>
 auto toHost(const View& v) {
