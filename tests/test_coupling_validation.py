@@ -108,10 +108,11 @@ RE100_SERIES = (8.0, 10.0, 12.0)
 
 def test_sphere_drag_schiller_naumann_re100_falls_with_resolution():
     """Re 100 (tau 0.512-0.518, U = 0.05), duct 6 D wide, 5 D inlet and outlet, D = 8,
-    10, 12, each from the previous one's flow: Cd +10.8, +8.8, +7.4 %, falling with
+    10, 12, each from the previous one's flow: Cd +10.9, +8.8, +7.4 %, falling with
     D (the boundary layer, ~D/10 thick, is one cell at D = 10). Within 10 % here;
     within 5 % needs D ~ 24: test_sphere_drag_schiller_naumann_re100_at_d24 (long).
-    The observed order from these three (0.5) is too uncertain to extrapolate on."""
+    The observed order from these three is too uncertain to extrapolate on: 0.74
+    here, 0.47 with a steady-state tolerance of 5e-4 instead of 1e-3."""
     rs, order, extrapolated = C.sphere_drag_series(100.0, RE100_SERIES, rel_tol=1e-3, **C.SPHERE_DRAG_DUCTS[100])
     for r in rs:
         check_sphere_drag(r)
