@@ -17,9 +17,14 @@ set(ROCKSCOUR_KOKKOS_PARALLEL_BACKENDS OPENMP THREADS PTHREAD CUDA HIP SYCL OPEN
 
 set(ROCKSCOUR_DEPS_DIR "${CMAKE_BINARY_DIR}/_deps" CACHE PATH
   "Where downloaded/extracted third-party sources are cached")
-set(ROCKSCOUR_KOKKOS_SDIST_NAME "pykokkos-base-0.0.7.tar.gz")
-set(ROCKSCOUR_KOKKOS_SDIST_SHA256
-  "6339daced1e81a2748f381847d8717cd77d824407da3c263b9491b5630c642b0")
+# The pin, "<sha256>  <file name>", shared with scripts/fetch_kokkos.sh
+file(STRINGS "${CMAKE_CURRENT_LIST_DIR}/kokkos-sdist.sha256" _rs_pin LIMIT_COUNT 1)
+string(REGEX MATCH "^([0-9a-f]+) +(.+)$" _rs_pin_ok "${_rs_pin}")
+if(NOT _rs_pin_ok)
+  message(FATAL_ERROR "rockscour: cmake/kokkos-sdist.sha256 is not '<sha256>  <file name>'")
+endif()
+set(ROCKSCOUR_KOKKOS_SDIST_SHA256 "${CMAKE_MATCH_1}")
+set(ROCKSCOUR_KOKKOS_SDIST_NAME "${CMAKE_MATCH_2}")
 set(ROCKSCOUR_KOKKOS_SDIST "${ROCKSCOUR_DEPS_DIR}/download/${ROCKSCOUR_KOKKOS_SDIST_NAME}"
   CACHE FILEPATH "pykokkos-base 0.0.7 sdist (downloaded with scripts/fetch_kokkos.sh if missing)")
 set(ROCKSCOUR_KOKKOS_BUNDLED_VERSION "3.4.01")
@@ -98,14 +103,13 @@ else()
     message(STATUS "rockscour: ${ROCKSCOUR_KOKKOS_SDIST_NAME} not cached; "
       "downloading with scripts/fetch_kokkos.sh into ${_rs_dl_dir}")
     execute_process(
-      COMMAND bash "${CMAKE_SOURCE_DIR}/scripts/fetch_kokkos.sh"
-              "${_rs_dl_dir}" "${ROCKSCOUR_DEPS_DIR}/fetch-venv"
+      COMMAND bash "${CMAKE_SOURCE_DIR}/scripts/fetch_kokkos.sh" "${_rs_dl_dir}"
       RESULT_VARIABLE _rs_rc)
     if(NOT _rs_rc EQUAL 0 OR NOT EXISTS "${ROCKSCOUR_KOKKOS_SDIST}")
       message(FATAL_ERROR
         "rockscour: downloading the Kokkos source (PyPI sdist pykokkos-base==0.0.7) failed "
         "(scripts/fetch_kokkos.sh exit code: ${_rs_rc}).\n"
-        "Either fix network access to PyPI, or place ${ROCKSCOUR_KOKKOS_SDIST_NAME} at\n"
+        "Either fix access to the package index pip is configured with (pip config list), or place ${ROCKSCOUR_KOKKOS_SDIST_NAME} at\n"
         "  ${ROCKSCOUR_KOKKOS_SDIST}\n"
         "(or pass -DROCKSCOUR_KOKKOS_SDIST=/path/to/${ROCKSCOUR_KOKKOS_SDIST_NAME}), "
         "or point Kokkos_ROOT at an installed Kokkos with OpenMP/Threads/CUDA/HIP/SYCL.")

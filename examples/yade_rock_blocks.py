@@ -8,6 +8,10 @@
 #
 # Check printed at the end: at rest, the walls carry the blocks' weight
 # (sum of the vertical contact forces on the walls / total weight = 1).
+# "At rest" is measured, not assumed: the run goes on until the kinetic energy
+# is below REST_ENERGY (with a cap of MAX_TIME), then the wall load is averaged
+# over AVERAGE_TIME. A snapshot of a pile still settling depends on round-off,
+# which differs between CPUs; a pile at rest does not.
 import math
 import os
 import sys
@@ -44,11 +48,24 @@ vtk = export.VTKExporter(os.path.join(OUT, "blocks"))
 O.dt = 0.5 * blocks.criticalDt()
 print(f"critical time step {blocks.criticalDt():.3g} s, O.dt = {O.dt:.3g} s")
 
-O.run(int(1.5 / O.dt), True)
+REST_ENERGY = 1e-4   # [J] at rest below this: 1e-5 of the kinetic energy at impact (about 10 J)
+MAX_TIME = 5.0       # [s] cap: a pile that never settles is reported, not waited for
+CHECK_TIME = 0.1     # [s] how often the kinetic energy is checked
+AVERAGE_TIME = 0.05  # [s] the wall load is averaged over this, sampled every step
+
+O.run(int(1.0 / O.dt), True)  # the fall and first impacts
+while utils.kineticEnergy() > REST_ENERGY and O.time < MAX_TIME:
+    O.run(int(CHECK_TIME / O.dt), True)
+at_rest = utils.kineticEnergy() <= REST_ENERGY
+print(f"{'at rest' if at_rest else 'NOT at rest'} after {O.time:.2f} s ({O.iter} steps): kinetic energy "
+      f"{utils.kineticEnergy():.3g} J (threshold {REST_ENERGY:g} J, cap {MAX_TIME:g} s), "
+      f"{blocks.contactCount} contacts")
 
 weight = sum(O.bodies[i].state.mass for i in blocks.blockIds if O.bodies[i].dynamic) * 9.81
-carried = -sum(O.forces.f(w)[2] for w in walls)  # O.forces holds the force on each wall
-print(f"after {O.time:.2f} s ({O.iter} steps): kinetic energy {utils.kineticEnergy():.3g} J, "
-      f"{blocks.contactCount} contacts")
-print(f"walls carry {carried:.2f} N of the blocks' weight {weight:.2f} N: ratio {carried / weight:.4f}")
+load = []                                                  # O.forces holds the force on each wall
+O.engines = O.engines + [PyRunner(iterPeriod=1, command="load.append(-sum(O.forces.f(w)[2] for w in walls))")]
+O.run(int(AVERAGE_TIME / O.dt), True)
+carried = float(np.mean(load))
+print(f"walls carry {carried:.2f} N of the blocks' weight {weight:.2f} N (mean over {AVERAGE_TIME:g} s, "
+      f"{len(load)} steps; spread {np.ptp(load) / weight:.2g} of the weight): ratio {carried / weight:.4f}")
 print(f"ParaView files of the blocks: {OUT}/blocks*.vtk")

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Create (idempotently) the venv used by the peer benchmark bench/peer_lbmpy.py:
 #   build/bench-venv  (Debian's /usr/bin/python3, --system-site-packages)
-# with lbmpy + pystencils pinned. Prints the venv's python path as the last line.
+# with lbmpy, pystencils and everything they pull in pinned and hash-checked
+# (bench/requirements-lbmpy.txt, generated from bench/requirements-lbmpy.in).
+# Prints the venv's python path as the last line.
 #
 #   bash scripts/bench_env.sh
 #   OMP_NUM_THREADS=2 "$(bash scripts/bench_env.sh | tail -n1)" bench/peer_lbmpy.py --n 128
@@ -16,10 +18,10 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/build/bench-venv"
 BASE_PY=/usr/bin/python3
 
-LBMPY_VERSION=2.0
-PYSTENCILS_VERSION=2.0
-NUMPY_VERSION=2.4.6
-SYMPY_VERSION=1.14.0
+REQUIREMENTS="$ROOT/bench/requirements-lbmpy.txt"
+pinned() { sed -n "s/^$1==\([^ ]*\).*/\1/p" "$REQUIREMENTS"; }
+LBMPY_VERSION="$(pinned lbmpy)"
+PYSTENCILS_VERSION="$(pinned pystencils)"
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "creating venv $VENV" >&2
@@ -40,10 +42,12 @@ EOF
 if have_pins; then
     echo "lbmpy $LBMPY_VERSION / pystencils $PYSTENCILS_VERSION already installed in $VENV" >&2
 else
-    echo "installing lbmpy==$LBMPY_VERSION pystencils==$PYSTENCILS_VERSION into $VENV" >&2
-    "$VENV/bin/python" -m pip install --disable-pip-version-check -q \
-        "lbmpy==$LBMPY_VERSION" "pystencils==$PYSTENCILS_VERSION" \
-        "numpy==$NUMPY_VERSION" "sympy==$SYMPY_VERSION" >&2 || true  # checked below
+    echo "installing $REQUIREMENTS into $VENV" >&2
+    if ! "$VENV/bin/python" -m pip install --disable-pip-version-check -q \
+            --require-hashes --no-deps -r "$ROOT/bench/requirements-lbmpy.txt" >&2; then
+        echo "error: pip could not install $REQUIREMENTS (hash-checked pins; message above)" >&2
+        exit 1
+    fi
     if ! have_pins; then
         echo "error: lbmpy/pystencils not importable from $VENV after install" >&2
         exit 1

@@ -12,7 +12,7 @@
 #   ROCKSCOUR_BUILD_TYPE  CMAKE_BUILD_TYPE on first configure (default: Release)
 #   ROCKSCOUR_CMAKE_ARGS  extra cmake configure arguments (word-split)
 #   ROCKSCOUR_SKIP_APT=1  never touch apt
-set -euo pipefail
+set -eEuo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${ROCKSCOUR_BUILD_DIR:-$REPO/build}"
@@ -30,7 +30,14 @@ APT_PACKAGES=(
 
 step() { echo "==> [setup] $*"; }
 info() { echo "    [setup] $*"; }
-die()  { echo "ERROR [setup]: $*" >&2; exit 1; }
+
+# On any failure, one line: the step that failed and what to do (README.md,
+# "Troubleshooting", has the longer story).
+STAGE="start"
+HINT="see the message above"
+stage() { STAGE="$1"; HINT="$2"; }
+die()  { echo "SETUP FAILED at step \"$STAGE\": $*" >&2; exit 1; }
+trap 'rc=$?; echo "SETUP FAILED at step \"$STAGE\" (exit $rc): $HINT" >&2' ERR
 
 T0=$SECONDS
 
@@ -38,6 +45,7 @@ T0=$SECONDS
 if [[ "${ROCKSCOUR_SKIP_APT:-0}" == 1 ]]; then
     step "apt: skipped (ROCKSCOUR_SKIP_APT=1)"
 else
+    stage "apt" "see the message above"
     step "apt: checking ${#APT_PACKAGES[@]} packages"
     missing=()
     for p in "${APT_PACKAGES[@]}"; do
@@ -55,6 +63,7 @@ else
             SUDO=(sudo)
         fi
         export DEBIAN_FRONTEND=noninteractive
+        stage "apt-get install" "run 'apt-get update' and check that Debian's mirrors answer, or install these packages by hand and rerun with ROCKSCOUR_SKIP_APT=1: ${missing[*]}"
         step "apt: apt-get update"
         "${SUDO[@]}" apt-get update
         step "apt: apt-get install -y ${APT_PACKAGES[*]}"
@@ -62,10 +71,12 @@ else
     fi
 fi
 
+stage "python" "install Debian's python3"
 [[ -x "$PYTHON" ]] || die "$PYTHON not found (install python3 from Debian)"
 info "python: $PYTHON ($("$PYTHON" -c 'import sys;print(sys.version.split()[0])'))"
 
 # ------------------------------------------------------- 2. configure/build --
+stage "cmake configure" "the CMake error above names the cause; if it is the Kokkos download, check 'pip config list' (index-url, proxy, cert) or place pykokkos-base-0.0.7.tar.gz in $BUILD_DIR/_deps/download/ (README.md, Troubleshooting); after changing compilers delete $BUILD_DIR"
 step "cmake: configure $BUILD_DIR"
 cfg_args=(-S "$REPO" -B "$BUILD_DIR")
 if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then
@@ -75,6 +86,7 @@ fi
 extra=(${ROCKSCOUR_CMAKE_ARGS:-})
 cmake "${cfg_args[@]}" "${extra[@]}"
 
+stage "cmake build" "the first compiler error above is the cause; if the compiler was killed (out of memory) rerun with ROCKSCOUR_JOBS=1; a stale build folder after a compiler or branch change: delete $BUILD_DIR and rerun"
 step "cmake: build (-j$JOBS)"
 t=$SECONDS
 cmake --build "$BUILD_DIR" -j "$JOBS"
@@ -83,6 +95,7 @@ info "build finished in $((SECONDS - t)) s"
 # ------------------------------------------------ 3. python package (.pth) --
 SITE="$("$PYTHON" -c 'import site;print(site.getsitepackages()[0])')"
 PTH="$SITE/rockscour.pth"
+stage "register the Python package" "$SITE must be writable (run as root, or with sudo available) for the .pth file that lets $PYTHON and YADE import rockscour"
 step "python: registering $REPO/plugin in $PTH"
 if [[ -f "$PTH" && "$(cat "$PTH")" == "$REPO/plugin" ]]; then
     info ".pth already up to date"

@@ -23,24 +23,30 @@ def test_inclined_film_example():
 
 
 def test_yade_rock_blocks_example(tmp_path):
-    """The YADE example: blocks settle in a box; at rest the walls carry
-    their weight; YADE's VTKExporter wrote the Polyhedra."""
+    """The YADE example: blocks settle in a box; once at rest (kinetic energy
+    below the example's threshold, which it must reach before its time cap) the
+    walls carry their weight; YADE's VTKExporter wrote the Polyhedra."""
     import shutil
     if shutil.which("yade") is None:
         import pytest
         pytest.skip("YADE not installed")
     script = os.path.join(REPO, "examples", "yade_rock_blocks.py")
-    run = subprocess.run(["yade", "-n", "-x", script, str(tmp_path)], capture_output=True, text=True, timeout=600,
+    run = subprocess.run(["yade", "-n", "-x", script, str(tmp_path)], capture_output=True, text=True, timeout=900,
                          cwd=tmp_path)
     print(run.stdout[-1500:])
+    assert re.search(r"^at rest after", run.stdout, re.M), run.stdout[-3000:] + run.stderr[-3000:]
     ratio = float(re.search(r"ratio (\S+)", run.stdout).group(1))
-    assert abs(ratio - 1) < 0.03, run.stdout[-3000:] + run.stderr[-3000:]
+    # at rest the mean wall load is the weight; what is left is the residual motion below the
+    # threshold (snapshots at 2e-5 J varied by 1.5e-3 of the weight, the 0.05 s mean was 1e-4 off)
+    assert abs(ratio - 1) < 2e-3, run.stdout[-3000:] + run.stderr[-3000:]
     assert len(list(tmp_path.glob("blocks-polyhedra-*.vtk"))) >= 10
 
 
 def test_readme_yade_script_runs(tmp_path):
-    """README's YADE script, as printed there, runs in YADE: the cube rests
-    on the floor carrying its weight."""
+    """README's YADE script, as printed there, runs in YADE: the cube rests on
+    the floor carrying its weight. Then (outside the README) the run goes on
+    until both blocks are at rest, and the floor carries both: a snapshot taken
+    while the second block still bounces would depend on when it lands."""
     import shutil
     if shutil.which("yade") is None:
         import pytest
@@ -49,18 +55,27 @@ def test_readme_yade_script_runs(tmp_path):
         readme = f.read()
     section = readme[readme.index("## In a YADE script"):]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    code += ("\nprint('REST', O.bodies[cube].state.pos[2], -O.forces.f(0)[2] / (O.bodies[cube].state.mass * 9.81), "
+    code += ("\nprint('CUBE', O.bodies[cube].state.pos[2], blocks.contacts()['normal_force'][0] / "
+             "(O.bodies[cube].state.mass * 9.81))\n"
+             "while utils.kineticEnergy() > 1e-7 and O.time < 5: O.run(2000, True)\n"
+             "energy, load = utils.kineticEnergy(), []\n"  # the floor load averaged over 2000 steps: the
+             "O.engines = O.engines + [PyRunner(iterPeriod=1, command='load.append(-O.forces.f(0)[2])')]\n"
+             "O.run(2000, True)\n"                          # rest state still rings elastically (no dashpot)
+             "print('REST', energy, O.time, sum(load) / len(load) / (O.bodies[cube].state.mass * 9.81), "
              "sum(b.state.mass for b in O.bodies if b.dynamic) / O.bodies[cube].state.mass)\n")
     script = tmp_path / "readme.py"
     script.write_text(code)
     run = subprocess.run(["yade", "-n", "-x", str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     print(run.stdout[-800:])
-    rest = re.search(r"REST (\S+) (\S+) (\S+)", run.stdout)
-    assert rest, run.stdout[-3000:] + run.stderr[-3000:]
-    z, carried, everything = float(rest.group(1)), float(rest.group(2)), float(rest.group(3))
+    cube = re.search(r"CUBE (\S+) (\S+)", run.stdout)
+    rest = re.search(r"REST (\S+) (\S+) (\S+) (\S+)", run.stdout)
+    assert cube and rest, run.stdout[-3000:] + run.stderr[-3000:]
+    z, cube_load = float(cube.group(1)), float(cube.group(2))
+    energy, carried, everything = (float(rest.group(k)) for k in (1, 3, 4))
     assert abs(z - 0.05) < 1e-3  # resting on the floor (overlap m g / (jkn A) = 2.6e-6 m)
-    # the floor carries the cube, and the other block too once that has landed (weights of the cube)
-    assert 0.999 < carried < everything + 0.01
+    assert abs(cube_load - 1) < 1e-3  # its one contact carries its weight (in README's printed line)
+    assert energy <= 1e-7, f"not at rest after {rest.group(2)} s"
+    assert abs(carried - everything) < 1e-4 * everything  # at rest the floor carries both blocks (6e-7 seen)
 
 
 def test_yade_inclined_flow_example(tmp_path):

@@ -133,7 +133,12 @@ def test_pile_of_50_blocks_yade_vs_standalone(tmp_path, damping):
     Free fall agrees to round-off; after the first impacts a pile amplifies
     any difference, so the yardstick is the core's own time-step error
     (dt against dt/2): YADE and the core differ by no more than that
-    (x 4 with damping, plus the start offset explained below)."""
+    (x 4 with damping, plus the start offset explained below). That holds
+    while the differences grow; once they reach a sizeable part of a block
+    (the core's own dt/dt/2 gap past 1 % of the 0.1 m boxes, about 0.2 s in)
+    the pile is chaotic, both gaps saturate at centimetres and their order
+    is decided by round-off, which differs between CPUs: from there on the
+    piles are compared as a whole (mean height within 1 %)."""
     r = run_yade(CROSS_CHECK + f"""
         scene, g = yc.pile_scene(50)
         mat = yc.material_args(1e9, 30.0)
@@ -158,8 +163,10 @@ def test_pile_of_50_blocks_yade_vs_standalone(tmp_path, damping):
     start = [damping * 9.81 * r["dt"] * t for t in r["t"]]
     free_fall = [k for k, v in enumerate(r["half"]) if v <= 1e-12]
     assert max(r["yade"][k] for k in free_fall) < 1e-12
-    for yade, half, offset in zip(r["yade"], r["half"], start):
-        assert yade <= factor * half + offset + 1e-12
+    growing = [k for k, half in enumerate(r["half"]) if half < 1e-3]  # [m]: 1 % of a block
+    assert len(growing) >= 8  # the first impacts are in (0.2 s of the 0.5 s)
+    for k in growing:
+        assert r["yade"][k] <= factor * r["half"][k] + start[k] + 1e-12
     assert abs(r["height"][0] - r["height"][1]) < 0.01 * r["height"][0]
 
 
