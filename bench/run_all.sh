@@ -17,7 +17,7 @@ cd "$ROOT"
 PY=/usr/bin/python3
 QUICK=()
 PEER=()
-ONLY="throughput,time_vs_error,stability_map,specialisation,dem_contact_solvers,dem_collider,dem_sliding,dem_pile,coupling_cost,coupling_drag,coupling_tau,coupling_stability"
+ONLY="throughput,time_vs_error,stability_map,specialisation,dem_contact_solvers,dem_contact_fuzz,dem_collider,dem_sliding,dem_pile,coupling_cost,coupling_drag,coupling_tau,coupling_stability"
 command -v yade >/dev/null && ONLY="$ONLY,yade_mode"  # YADE mode vs standalone core: needs Debian's yade
 
 while [ $# -gt 0 ]; do

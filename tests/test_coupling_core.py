@@ -100,6 +100,22 @@ def test_periodic_wrap_and_closed_faces():
     assert abs(closed.covered_volume(0) / (2 / 3 * math.pi * 64) - 1) < 0.01
 
 
+def test_body_wider_than_a_periodic_length_is_refused():
+    """A sphere of R = 12 in a 16-cell periodic grid overlapped its own image,
+    and its solid fractions silently came out wrong: refused naming the axis;
+    along a closed axis it is clipped to the grid as before."""
+    c = coverage(shape=(16, 16, 16))
+    with pytest.raises(ValueError, match="wider than the periodic length 16.* along x"):
+        c.add_sphere(12.0)
+    c.add_sphere(8.0)  # diameter = the period: touches its image, no overlap
+    only_z = coverage(shape=(16, 16, 16), periodic=(False, False, True))
+    with pytest.raises(ValueError, match="along z"):
+        only_z.add_sphere(12.0)
+    coverage(shape=(16, 16, 16), periodic=(False, False, False)).add_sphere(12.0)
+    with pytest.raises(ValueError, match="periodic length"):  # a block by its corners' reach
+        coverage(shape=(16, 16, 16)).add_polyhedron(AXES, [5.0] * 6)  # cube of 10: diagonal 17.3 > 16
+
+
 def test_bad_bodies_are_refused():
     c = coverage()
     with pytest.raises(ValueError, match="radius"):

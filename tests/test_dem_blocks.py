@@ -4,7 +4,7 @@ refusal of open, redundant, non-convex and degenerate definitions."""
 import numpy as np
 import pytest
 
-from rockscour import _core
+from rockscour import _core, blocks
 from helpers_errors import refused
 
 Block = _core.ConvexBlock
@@ -114,3 +114,20 @@ def test_bad_definitions_are_refused_with_the_culprit_named():
     refused(lambda: Block.from_planes(AXES, [0.5] * 5), "6 normals but 5 distances")
     # inconsistent planes: x <= -1 and -x <= -1 (x >= 1) leave nothing
     refused(lambda: Block.from_planes(AXES, [-1, 0.5, 0.5, -1, 0.5, 0.5]), "no volume")
+
+
+def test_rotation_that_is_not_unit_is_normalised():
+    """add_block's rotation (1, 1, 0, 0) is the quarter turn about x, as the core
+    reads it: the block lands where the unit quaternion puts it (it landed at
+    (0, -1, 2) for a centroid at (0, 0, 1) before), and a zero or non-finite
+    quaternion is refused by name."""
+    placed = []
+    for q in ((1.0, 1.0, 0.0, 0.0), (2 ** -0.5, 2 ** -0.5, 0.0, 0.0)):
+        system = blocks.BlockSystem()
+        k = blocks.add_block(system, blocks.box(.1, .1, .1, centre=(0, 0, 1)), system.add_material(), rotation=q)
+        placed.append(system.positions[k].copy())
+    assert np.abs(placed[0] - [0, -1, 0]).max() < 1e-12
+    assert np.abs(placed[0] - placed[1]).max() < 1e-15
+    for q in ((0, 0, 0, 0), (np.nan, 1, 0, 0), (1, 0, 0)):
+        with pytest.raises(ValueError, match="rotation"):
+            blocks.add_block(blocks.BlockSystem(), blocks.box(.1, .1, .1), 0, rotation=q)

@@ -332,3 +332,40 @@ def test_solid_mask_after_initialise_equals_mask_before():
     assert np.abs(after.velocity()[:, mask]).max() < 1e-15
     after.step(2)
     assert np.isfinite(after.velocity()).all()
+
+
+def test_step_counts_are_whole_numbers():
+    """run(-5) did nothing, run(2.7) ran 2 steps and run('10') ran 10: each is
+    refused by name; whole numbers (numpy's too) run exactly that many."""
+    f = Fluid((4, 4, 4), **GOOD)
+    for bad in (-5, 2.7, "10", True, None):
+        refused(lambda: f.run(bad), "steps", "whole number")
+    refused(lambda: f.run(3, vtk_dir=".", vtk_every=0.5), "vtk_every", "whole number")
+    f.run(np.int64(3))
+    f.run(0)
+    assert f.lattice.steps == 3
+
+
+def test_grid_origin_mask_and_rules_are_checked_by_name():
+    """shape='123' became (1, 2, 3), origin (nan, 0, 0) was taken, a 0.5 solid
+    mask became no solid, and broken boundary rules raised IndexError/TypeError
+    without naming the face: each is refused naming what is wrong."""
+    refused(lambda: Fluid("123", **GOOD), "shape", "'123'")
+    refused(lambda: Fluid((4, 4.5, 4), **GOOD), "shape", "whole")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, origin=(math.nan, 0, 0)), "origin", "finite")
+    refused(lambda: Fluid((4, 4, 4), **GOOD, origin=(0, 0)), "origin")
+    for rule in (("moving_wall",), ("moving_wall", (1, 2)), ("moving_wall", "abc"), ("pressure_outlet", "x"),
+                 ("velocity_inlet", 5), ["no_slip"], 7):
+        refused(lambda: Fluid((4, 4, 4), **GOOD, boundaries={"z-": rule, "z+": "no_slip"}), "face z-")
+    f = Fluid((4, 4, 4), **GOOD)
+    refused(lambda: f.set_solid(np.full((4, 4, 4), 0.5)), "solid mask", "boolean")
+    f.set_solid(np.eye(4, dtype=int)[None].repeat(4, axis=0))  # 0/1 integers are a mask
+    f.set_solid(np.zeros((4, 4, 4), dtype=bool))
+
+
+def test_grid_too_large_for_memory_is_refused_before_allocating():
+    """A grid that cannot fit is refused with its shape and the bytes it needs,
+    before anything is allocated (with overcommit it would be killed later)."""
+    message = refused(lambda: Fluid((4000, 4000, 1000), **GOOD), "grid shape (4000, 4000, 1000)", "needs about",
+                      "bytes per cell", "available")
+    assert "TiB" in message  # 1.6e10 cells x ~466 bytes

@@ -266,6 +266,10 @@ def test_misuse_gets_a_clear_error(tmp_path):
             [Law2_PolyhedraGeom_PolyhedraPhys_Volumetric()]), NewtonIntegrator()])
         attempt('plain_spheres_ignored', lambda: [ForceResetter(), BlockEngine(), NewtonIntegrator()],
                 bodies=[lambda: utils.sphere((5, 5, 5), 0.5, material=FrictMat())])
+        attempt('two_engines', lambda: [ForceResetter(), BlockEngine(label='a'), BlockEngine(label='b'),
+                                        NewtonIntegrator()])
+        attempt('two_engines_apart', lambda: [ForceResetter(), BlockEngine(label='a', mask=1),
+                                              BlockEngine(label='b', mask=2), NewtonIntegrator()])
     """, tmp_path)
     for k, v in r.items():
         print(f"{k}: {str(v)[:300]}")
@@ -279,6 +283,9 @@ def test_misuse_gets_a_clear_error(tmp_path):
     assert "body 2 has a Polyhedra shape but a FrictMat material" in r["polyhedron_frictmat"]
     assert "Ig2_Polyhedra_Polyhedra_PolyhedraGeom" in r["double_polyhedra_law"]
     assert r["plain_spheres_ignored"] == "accepted"
+    # two engines on the same bodies doubled every contact force
+    assert "BlockEngine 'b' in O.engines acts on the same bodies" in r["two_engines"] and "twice" in r["two_engines"]
+    assert r["two_engines_apart"] == "accepted"
 
 
 def test_blow_up_stops_at_its_step_naming_the_body(tmp_path):

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
 #include <stdexcept>
 #include <type_traits>
 
@@ -114,6 +115,7 @@ int HydrodynamicCoupling::setStates(const std::vector<Eigen::Vector3d>& centres,
 }
 
 void HydrodynamicCoupling::advance(long long steps) {
+  require(steps >= 0, "coupling: advance(steps = " + std::to_string(steps) + "): steps must be >= 0");
   require(statesSet_, "coupling: setStates must be called after the bodies were added, before advance");
   fluid_.resetSolidLoads();
   fluid_.step(steps);

@@ -35,6 +35,19 @@ int SolidCoverage::addSphere(double radius) {
   Body b;
   b.radius = radius;
   b.boundingRadius = radius;
+  return addBody(std::move(b));
+}
+
+int SolidCoverage::addBody(Body&& b) {
+  // Wider than a periodic length, a body would overlap its own image: its
+  // fractions would wrap onto themselves and come out wrong.
+  const char axis[] = "xyz";
+  for (int a = 0; a < 3; ++a)
+    require(!grid_.periodic[a] || 2 * b.boundingRadius <= grid_.cells[a] * grid_.dx,
+            "body " + std::to_string(size()) + ": bounding diameter " + std::to_string(2 * b.boundingRadius) +
+                " m is wider than the periodic length " + std::to_string(grid_.cells[a] * grid_.dx) +
+                " m along " + axis[a] + ", so it would overlap its own periodic image: make the domain longer "
+                "along " + axis[a] + " or the body smaller");
   bodies_.push_back(std::move(b));
   return size() - 1;
 }
@@ -56,8 +69,7 @@ int SolidCoverage::addPolyhedron(const std::vector<Eigen::Vector3d>& normals, co
   const dem::ConvexBlock block = dem::ConvexBlock::fromPlanes(b.normals, b.offsets);
   b.corners = block.vertices();
   for (const Eigen::Vector3d& corner : b.corners) b.boundingRadius = std::max(b.boundingRadius, corner.norm());
-  bodies_.push_back(std::move(b));
-  return size() - 1;
+  return addBody(std::move(b));
 }
 
 int SolidCoverage::update(const std::vector<Eigen::Vector3d>& centres,

@@ -72,6 +72,7 @@ class SolidCoverage {
     std::vector<long long> cell;  // global cell indices
     std::vector<double> fraction;
   };
+  int addBody(Body&& body);  // refuses a body wider than a periodic length
   long long cover(Body& body) const;  // returns cells examined
   void merge();
   void markBuried();

@@ -15,6 +15,13 @@ namespace {
 
 using HostPolicy = Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace>;
 
+// One thread's buffers for the pair being computed (pair frame).
+struct PairScratch {
+  std::vector<double> offsetsA, offsetsB;  // plane offsets of A and B
+  std::vector<Eigen::Vector3d> corners;     // corners of the clipped block
+  ClipScratch clip;
+};
+
 std::string fmt(double v) {
   std::ostringstream s;
   s.precision(6);
@@ -241,9 +248,13 @@ void BlockSystem::drift(double dt) {
   });
 }
 
-PlaneSpan BlockSystem::worldPlanes(int b) const {
-  const int start = planeStart_[b];
-  return {worldNormals_.data() + start, worldOffsets_.data() + start, planeStart_[b + 1] - start};
+PlaneSpan BlockSystem::planesAround(int b, const Eigen::Vector3d& origin, std::vector<double>& offsets) const {
+  const int start = planeStart_[b], count = planeStart_[b + 1] - start;
+  const std::vector<double>& fromCentroid = shapes_[shapeIndex_[b]].offsets;
+  const Eigen::Vector3d centroid = position_[b] - origin;
+  offsets.resize(count);
+  for (int i = 0; i < count; ++i) offsets[i] = fromCentroid[i] + worldNormals_[start + i].dot(centroid);
+  return {worldNormals_.data() + start, offsets.data(), count};
 }
 
 void BlockSystem::updateWorldGeometry() {
@@ -252,7 +263,6 @@ void BlockSystem::updateWorldGeometry() {
     planeStart_.assign(n + 1, 0);
     for (int b = 0; b < n; ++b) planeStart_[b + 1] = planeStart_[b] + int(shapes_[shapeIndex_[b]].normals.size());
     worldNormals_.resize(planeStart_[n]);
-    worldOffsets_.resize(planeStart_[n]);
     vertexStart_.assign(n + 1, 0);
     for (int b = 0; b < n; ++b) vertexStart_[b + 1] = vertexStart_[b] + int(shapes_[shapeIndex_[b]].vertices.size());
     worldCorners_.resize(vertexStart_[n]);
@@ -262,11 +272,7 @@ void BlockSystem::updateWorldGeometry() {
     const BlockShape& s = shapes_[shapeIndex_[b]];
     const Eigen::Matrix3d r = orientation_[b].toRotationMatrix();
     const Eigen::Vector3d& x = position_[b];
-    for (std::size_t i = 0; i < s.normals.size(); ++i) {
-      const Eigen::Vector3d nw = r * s.normals[i];
-      worldNormals_[planeStart_[b] + i] = nw;
-      worldOffsets_[planeStart_[b] + i] = s.offsets[i] + nw.dot(x);
-    }
+    for (std::size_t i = 0; i < s.normals.size(); ++i) worldNormals_[planeStart_[b] + i] = r * s.normals[i];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     for (std::size_t i = 0; i < s.vertices.size(); ++i) {
       const Eigen::Vector3d w = x + r * s.vertices[i];
@@ -307,33 +313,49 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
     state = {};
     return;
   }
+  // The pair's geometry is computed in a frame at the smaller block's
+  // centroid: offsets and corners are then of the blocks' size, not of their
+  // distance from the world origin (map coordinates reach 1e6 m), so the
+  // round-off and the solvers' tolerances scale with the blocks.
+  const bool aSmaller = shapes_[shapeIndex_[a]].boundingRadius <= shapes_[shapeIndex_[b]].boundingRadius;
+  const Eigen::Vector3d origin = position_[aSmaller ? a : b];
+  const Eigen::Vector3d xa = position_[a] - origin, xb = position_[b] - origin;
+  thread_local PairScratch local;
+  const PlaneSpan planesA = planesAround(a, origin, local.offsetsA), planesB = planesAround(b, origin, local.offsetsB);
   const bool warm = state.basis[0] >= 0;
-  ContactGeometry g = computeContactGeometry(worldPlanes(a), worldPlanes(b), warm ? &state.basis : nullptr,
-                                             settings_.solver);
+  ContactGeometry g = computeContactGeometry(planesA, planesB, warm ? &state.basis : nullptr, settings_.solver);
   state.basis = g.basis;
-  Eigen::Vector3d point = g.point;
+  Eigen::Vector3d point = g.point;  // pair frame, as everything below
   double area = state.area;
+  OverlapVolume overlap;
   if (g.clearance < 0) {
     // Clip the smaller block by the planes of the larger (fewer polygons).
-    const bool clipA = shapes_[shapeIndex_[a]].boundingRadius <= shapes_[shapeIndex_[b]].boundingRadius;
-    const int clipped = clipA ? a : b;
-    thread_local ClipScratch scratch;
-    const OverlapVolume overlap = overlapVolume(worldCorners_.data() + vertexStart_[clipped],
-                                                shapes_[shapeIndex_[clipped]].faces,
-                                                worldPlanes(clipA ? b : a), g.point, scratch);
-    if (overlap.volume > 0) {
-      point = overlap.centroid;
-      g.depth = chordThrough(worldPlanes(a), worldPlanes(b), point, g.normal);
-      area = overlap.volume / g.depth;
-      out.volume = overlap.volume;
-      state.anchorA = orientation_[a].conjugate() * (point - position_[a]);
-      state.normalInA = orientation_[a].conjugate() * g.normal;
-      state.anchorB = orientation_[b].conjugate() * (point - position_[b]);
-    } else {
-      g.depth = 0;  // overlap below round-off: no force this step
+    const int clipped = aSmaller ? a : b;
+    const BlockShape& shape = shapes_[shapeIndex_[clipped]];
+    const Eigen::Matrix3d r = orientation_[clipped].toRotationMatrix();
+    local.corners.resize(shape.vertices.size());
+    for (std::size_t i = 0; i < shape.vertices.size(); ++i) local.corners[i] = r * shape.vertices[i];  // origin = its centroid
+    overlap = overlapVolume(local.corners.data(), shape.faces, aSmaller ? planesB : planesA, g.point, local.clip);
+  }
+  if (overlap.volume > 0) {
+    point = overlap.centroid;
+    if (!g.normal.allFinite()) {
+      // The analytic centre of a sliver can fail to converge; the overlap's
+      // centroid is strictly inside it, and the potentials' gradients there
+      // still give the contact plane's normal.
+      g.normal = (potentialGradient(planesA, point) - potentialGradient(planesB, point)).normalized();
     }
+    g.depth = chordThrough(planesA, planesB, point, g.normal);
+    area = overlap.volume / g.depth;
+    out.volume = overlap.volume;
+    state.anchorA = orientation_[a].conjugate() * (point - xa);
+    state.normalInA = orientation_[a].conjugate() * g.normal;
+    state.anchorB = orientation_[b].conjugate() * (point - xb);
     state.area = area;
   } else {
+    // Apart, or touching with no overlap beyond round-off (faces exactly
+    // against each other): no normal is defined by the overlap, so no overlap
+    // force. Only a bonded joint acts, across its gap.
     if (!state.joint.bonded) {
       state = {};
       state.basis = g.basis;
@@ -345,12 +367,13 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
     // overlap's, turned with block A.
     g.normal = orientation_[a] * state.normalInA;
     g.depth = -2 * g.clearance;
-    point = 0.5 * (position_[a] + orientation_[a] * state.anchorA + position_[b] + orientation_[b] * state.anchorB);
+    point = 0.5 * (xa + orientation_[a] * state.anchorA + xb + orientation_[b] * state.anchorB);
   }
+  out.armA = point - xa;
+  out.armB = point - xb;
   const double dt = elapsed;  // 0 when forces are refreshed without a step
   const Eigen::Vector3d wa = angularVelocityWorld(a), wb = angularVelocityWorld(b);
-  const Eigen::Vector3d relative = velocity_[b] + wb.cross(point - position_[b]) - velocity_[a] -
-                                   wa.cross(point - position_[a]);
+  const Eigen::Vector3d relative = velocity_[b] + wb.cross(out.armB) - velocity_[a] - wa.cross(out.armA);
   const double spin = 0.5 * (wa + wb).dot(g.normal) * dt;
   const int nm = int(materials_.size());
   const JointProperties joint = joints_[std::size_t(materialIndex_[a]) * nm + materialIndex_[b]].overArea(area);
@@ -360,8 +383,9 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
     dashpot = -2 * joint.dampingRatio * std::sqrt(joint.kn / (ma + mb)) * relative.dot(g.normal);
   }
   out.force = applyHartLaw(state.joint, joint, g.normal, g.depth, relative * dt, spin, dashpot);
+  g.point += origin;  // reported in the world frame
   out.geometry = g;
-  out.forcePoint = point;
+  out.forcePoint = point + origin;
   out.area = area;
   out.active = true;
 }
@@ -418,10 +442,16 @@ void BlockSystem::computeForces(double elapsed) {
     if (!out.active) continue;
     const auto [a, b] = pairs_[p];
     const Eigen::Vector3d& f = out.force.force;
+    if (!f.allFinite() || !out.forcePoint.allFinite())
+      throw BlockSystemDivergence("contact of blocks " + std::to_string(a) + " and " + std::to_string(b) + " at step " +
+                                      std::to_string(iteration_) + " has a non-finite force (clearance " +
+                                      fmt(out.geometry.clearance) + " m, overlap volume " + fmt(out.volume) +
+                                      " m^3, depth " + fmt(out.geometry.depth) + " m)",
+                                  iteration_, fixed_[a] ? b : a);
     force_[b] += f;
     force_[a] -= f;
-    torque_[b] += (out.forcePoint - position_[b]).cross(f);
-    torque_[a] -= (out.forcePoint - position_[a]).cross(f);
+    torque_[b] += out.armB.cross(f);
+    torque_[a] -= out.armA.cross(f);
   }
   forcesCurrent_ = true;
 }

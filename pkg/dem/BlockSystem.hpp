@@ -141,7 +141,8 @@ class BlockSystem {
   struct PairOutput {
     bool active = false;
     ContactGeometry geometry;
-    Eigen::Vector3d forcePoint = Eigen::Vector3d::Zero();
+    Eigen::Vector3d forcePoint = Eigen::Vector3d::Zero();  // world frame [m]
+    Eigen::Vector3d armA = Eigen::Vector3d::Zero(), armB = Eigen::Vector3d::Zero();  // force point - centroids [m]
     double volume = 0, area = 0;
     JointForce force;
   };
@@ -155,7 +156,9 @@ class BlockSystem {
   void updatePairs();
   void detectAndLaw(std::size_t pair, double elapsed);
   void checkFinite() const;
-  PlaneSpan worldPlanes(int block) const;
+  // The planes of `block` in a frame whose origin is `origin` (world axes);
+  // the offsets go to `offsets`, the normals are the world normals.
+  PlaneSpan planesAround(int block, const Eigen::Vector3d& origin, std::vector<double>& offsets) const;
   Eigen::Vector3d angularVelocityWorld(int block) const;
 
   BlockSystemSettings settings_;
@@ -170,10 +173,9 @@ class BlockSystem {
   std::vector<Eigen::Vector3d> inertia_;  // principal moments [kg m^2]
   std::vector<Eigen::Vector3d> position_, velocity_, omegaBody_, force_, torque_;
   std::vector<Eigen::Quaterniond> orientation_;
-  // World-frame planes of every block, refreshed after each drift.
+  // World-frame plane normals and corners of every block, refreshed after each drift.
   std::vector<int> planeStart_;
   std::vector<Eigen::Vector3d> worldNormals_;
-  std::vector<double> worldOffsets_;
   std::vector<int> vertexStart_;
   std::vector<Eigen::Vector3d> worldCorners_;
   std::vector<Aabb> boxes_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -50,8 +51,20 @@ Eigen::Vector3d unboundedDirection(const std::vector<Eigen::Vector3d>& n) {
 
 }  // namespace
 
+// A coordinate x is known to about eps |x|: the tolerances below never go
+// under a few of those (a 1 mm block at 1e6 m has corners only to 1e-10 m).
+static double roundOffOf(double magnitude) { return 16 * std::numeric_limits<double>::epsilon() * magnitude; }
+
 ConvexBlock ConvexBlock::fromPlanes(const std::vector<Eigen::Vector3d>& normals,
                                     const std::vector<double>& distances, bool dropRedundant) {
+  double far = 0;
+  for (std::size_t i = 0; i < normals.size() && i < distances.size(); ++i)
+    if (normals[i].norm() > 0) far = std::max(far, std::abs(distances[i]) / normals[i].norm());
+  return build(normals, distances, dropRedundant, std::isfinite(far) ? roundOffOf(far) : 0.0);
+}
+
+ConvexBlock ConvexBlock::build(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& distances,
+                               bool dropRedundant, double roundOff) {
   if (normals.size() != distances.size())
     refuse("got " + std::to_string(normals.size()) + " normals but " +
            std::to_string(distances.size()) + " distances");
@@ -72,7 +85,23 @@ ConvexBlock ConvexBlock::fromPlanes(const std::vector<Eigen::Vector3d>& normals,
   if (open.norm() > 0)
     refuse("open block: no face plane bounds the direction " + vec(open) +
            " (the outward normals must surround every direction)");
-  const double tol = 1e-9 * std::max(scale, 1e-300);
+  // Corners, faces and mass properties are found about a point near the block
+  // (the least-squares point of its planes), then moved back: the distances
+  // are then of the block's size wherever it lies (map coordinates reach
+  // 1e6 m), and so are the tolerances below and their round-off.
+  Eigen::Matrix3d normalMatrix = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d normalRhs = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < b.normals_.size(); ++i) {
+    normalMatrix += b.normals_[i] * b.normals_[i].transpose();
+    normalRhs += b.distances_[i] * b.normals_[i];
+  }
+  const Eigen::Vector3d reference = normalMatrix.ldlt().solve(normalRhs);  // positive definite: the block is closed
+  scale = 0;
+  for (std::size_t i = 0; i < b.normals_.size(); ++i) {
+    b.distances_[i] -= b.normals_[i].dot(reference);
+    scale = std::max(scale, std::abs(b.distances_[i]));
+  }
+  const double tol = std::max(1e-9 * std::max(scale, 1e-300), roundOff);
   const int m = int(b.normals_.size());
   // Corners: every feasible intersection of three planes, duplicates merged.
   for (int i = 0; i < m; ++i)
@@ -117,7 +146,14 @@ ConvexBlock ConvexBlock::fromPlanes(const std::vector<Eigen::Vector3d>& normals,
   b.computeMassProperties();
   if (!(b.volume_ > 1e-12 * std::pow(scale, 3)))
     refuse("the block has zero volume (degenerate planes)");
+  b.translate(reference);
   return b;
+}
+
+void ConvexBlock::translate(const Eigen::Vector3d& t) {
+  for (auto& v : vertices_) v += t;
+  for (std::size_t i = 0; i < normals_.size(); ++i) distances_[i] += normals_[i].dot(t);
+  centroid_ += t;
 }
 
 void ConvexBlock::buildFaces(double tol) {
@@ -186,19 +222,29 @@ std::vector<double> ConvexBlock::distancesFromCentroid() const {
   return d;
 }
 
-ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& points) {
-  const int n = int(points.size());
+ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertices) {
+  const int n = int(vertices.size());
   if (n < 4) refuse("a block needs at least 4 vertices, got " + std::to_string(n));
+  for (int i = 0; i < n; ++i)
+    if (!vertices[i].allFinite()) refuse("vertex " + std::to_string(i) + " is not finite");
+  // The hull is found about the vertices' mean, then moved back (as in fromPlanes).
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& v : vertices) mean += v;
+  mean /= double(n);
+  double far = 0;
+  for (const auto& v : vertices) far = std::max(far, v.cwiseAbs().maxCoeff());
+  const double roundOff = roundOffOf(far);
+  std::vector<Eigen::Vector3d> points(vertices);
+  for (auto& p : points) p -= mean;
   double scale = 0;
   for (int i = 0; i < n; ++i) {
-    if (!points[i].allFinite()) refuse("vertex " + std::to_string(i) + " is not finite");
     for (int j = 0; j < i; ++j) {
       scale = std::max(scale, (points[i] - points[j]).norm());
       if ((points[i] - points[j]).norm() == 0)
         refuse("vertices " + std::to_string(j) + " and " + std::to_string(i) + " coincide");
     }
   }
-  const double tol = 1e-9 * scale;
+  const double tol = std::max(1e-9 * scale, roundOff);
   // Hull planes: through three vertices with every vertex on one side.
   std::vector<Eigen::Vector3d> normals;
   std::vector<double> distances;
@@ -226,15 +272,16 @@ ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& points
         }
       }
   if (normals.size() < 4) refuse("the vertices are coplanar: the block has zero volume");
-  ConvexBlock b = fromPlanes(normals, distances);
+  ConvexBlock b = build(normals, distances, false, roundOff);
   for (int i = 0; i < n; ++i) {
     bool corner = false;
     for (const auto& v : b.vertices_) corner = corner || (v - points[i]).norm() <= 10 * tol;
     if (!corner)
-      refuse("vertex " + std::to_string(i) + " " + vec(points[i]) +
+      refuse("vertex " + std::to_string(i) + " " + vec(vertices[i]) +
              " is not a corner of the convex hull: the block is not convex (or the vertex is "
              "redundant, inside a face or edge)");
   }
+  b.translate(mean);
   return b;
 }
 

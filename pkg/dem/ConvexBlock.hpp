@@ -44,7 +44,13 @@ class ConvexBlock {
 
  private:
   void buildFaces(double tolerance);
+  // fromPlanes, with `roundOff` [m]: how far the input may be from exact
+  // (the rounding of coordinates far from the origin), a floor of the tolerances.
+  static ConvexBlock build(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& distances,
+                           bool dropRedundant, double roundOff);
   void computeMassProperties();
+  // Move the block by t [m] (corners, plane distances, centroid).
+  void translate(const Eigen::Vector3d& t);
   std::vector<Eigen::Vector3d> normals_;
   std::vector<double> distances_;
   std::vector<Eigen::Vector3d> vertices_;

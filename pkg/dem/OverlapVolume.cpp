@@ -57,7 +57,7 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<s
     }
     current->close();
   }
-  const double tolerance = 1e-12 * std::max(size, 1.0);
+  const double tolerance = 1e-12 * size;  // of the block's size: callers pass corners in a frame at the block
   s.planeOrder.clear();
   for (int j = 0; j < planes.count; ++j)
     s.planeOrder.emplace_back(planes.offsets[j] - planes.normals[j].dot(inside), j);

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "pkg/common/AvailableMemory.hpp"
 #include "pkg/lbm/FluidStepLaunch.hpp"
 #include "pkg/lbm/FieldKernels.hpp"
 
@@ -52,6 +53,19 @@ void FluidLattice::validate() const {
   // every index and byte count far inside 64 bits.
   require(double(s.shape.nx) * s.shape.ny * s.shape.nz <= double(1LL << 36),
           "grid shape has more than 2^36 cells");
+  // What the constructor allocates per cell: two population sets, the cell
+  // kinds, the host solid mask, the initial density and velocity, and with
+  // LES two velocity fields and the eddy viscosity. Checked first: with
+  // overcommit a grid too big is "allocated" and the process killed later.
+  const double perCell = 2.0 * d3q27::Q * sizeof(Real) + sizeof(CellKindView::value_type) + 1 +
+                         4.0 * sizeof(Real) + (s.les ? 7.0 * sizeof(Real) : 0.0);
+  const double need = perCell * double(s.shape.cells());
+  const std::uint64_t available = availableMemoryBytes();
+  require(available == 0 || need <= double(available),
+          "grid shape (" + std::to_string(s.shape.nx) + ", " + std::to_string(s.shape.ny) + ", " +
+              std::to_string(s.shape.nz) + ") needs about " + bytesText(need) + " (" +
+              std::to_string(int(perCell)) + " bytes per cell), more than the " + bytesText(double(available)) +
+              " of memory available now: use fewer cells (a coarser dx or a smaller domain)");
   require(std::isfinite(s.tau) && s.tau > 0.5,
           "tau = " + std::to_string(s.tau) +
               " is not allowed: the relaxation time must be finite and > 0.5 "

@@ -8,6 +8,7 @@
 #include "pkg/dem/BlockSystem.hpp"
 #include "plugin/binding/arrays.hpp"
 #include "plugin/binding/bindings.hpp"
+#include "plugin/binding/long_runs.hpp"
 
 namespace py = pybind11;
 using namespace rockscour::dem;
@@ -106,6 +107,7 @@ void bindBlockSystem(py::module_& m) {
       .def("add_block",
            [](BlockSystem& s, int shape, int material, const Eigen::Vector3d& x, const Eigen::Vector4d& q,
               const Eigen::Vector3d& v, const Eigen::Vector3d& w, bool fixed) {
+             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.add_block");
              return s.addBlock(shape, material, x, quaternion(q), v, w, fixed);
            },
            py::arg("shape"), py::arg("material"), py::arg("position"),
@@ -133,11 +135,19 @@ void bindBlockSystem(py::module_& m) {
                     [](const BlockSystem& s) { return s.settings().solver == OverlapSolver::Glpk ? "glpk" : "dedicated"; },
                     [](BlockSystem& s, const std::string& n) { s.setSolver(solverNamed(n)); },
                     "Overlap LP solver: 'dedicated' (default) or 'glpk' (reference, one thread).")
-      .def("step", &BlockSystem::step, py::arg("steps") = 1, py::call_guard<py::gil_scoped_release>(),
+      .def("step",
+           [](BlockSystem& s, long long steps) {
+             if (steps < 0) throw std::invalid_argument("steps = " + std::to_string(steps) + " must be >= 0");
+             rockscour::binding::RunGuard guard(&s, "BlockSystem.step");
+             py::gil_scoped_release release;
+             rockscour::binding::runInterruptibly(steps, false, [&] { s.step(1); });
+           },
+           py::arg("steps") = 1,
            "Advance `steps` time steps. Raises BlockDivergenceError (.step, .block) at the step a block's state "
            "turns non-finite, a contact overlaps more than half a block's bounding radius, or a block moves more "
-           "than half its radius or turns more than 0.5 rad in one step. Releases the GIL: do not change the "
-           "system from another Python thread meanwhile.")
+           "than half its radius or turns more than 0.5 rad in one step. Ctrl-C stops it after a whole step "
+           "(KeyboardInterrupt). Releases the GIL; a second thread's step, or a change to the system from "
+           "another thread meanwhile, is refused.")
       .def("bond_contacts", &BlockSystem::bondContacts,
            "Bond the joints now overlapping (by any amount; blocks placed exactly face to face do not overlap) "
            "whose materials have cohesion or tensile strength; returns how many.")
@@ -175,6 +185,7 @@ void bindBlockSystem(py::module_& m) {
            py::arg("block"), py::arg("angular_velocity"))
       .def("set_pose",
            [](BlockSystem& s, int b, const Eigen::Vector3d& x, const Eigen::Vector4d& q) {
+             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.set_pose");
              checkBlock(s, b);
              s.setPose(b, x, quaternion(q));
            },
@@ -183,6 +194,7 @@ void bindBlockSystem(py::module_& m) {
       .def("impose_states",
            [](BlockSystem& s, const rockscour::binding::Points& x, const rockscour::binding::Points& q,
               const rockscour::binding::Points& v, const rockscour::binding::Points& w, long long step) {
+             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.impose_states");
              s.imposeStates(rockscour::binding::toPoints(x, "positions"), toQuaternions(q),
                             rockscour::binding::toPoints(v, "velocities"),
                             rockscour::binding::toPoints(w, "angular_velocities"), step);
@@ -193,15 +205,25 @@ void bindBlockSystem(py::module_& m) {
            "(centroids), orientations (n, 4) quaternions (w, x, y, z) body to world, velocities (n, 3) [m/s], "
            "angular_velocities (n, 3) world frame [rad/s]; step: the outside loop's step they belong to (error "
            "messages count in it). Raises BlockDivergenceError naming a non-finite one.")
-      .def("compute_contact_forces", &BlockSystem::computeContactForces, py::arg("elapsed"),
-           py::call_guard<py::gil_scoped_release>(),
+      .def("compute_contact_forces",
+           [](BlockSystem& s, double elapsed) {
+             rockscour::binding::RunGuard guard(&s, "BlockSystem.compute_contact_forces");
+             py::gil_scoped_release release;
+             s.computeContactForces(elapsed);
+           },
+           py::arg("elapsed"),
            "Contact forces and torques at the imposed states into `forces`/`torques` (plus mass x gravity: "
            "give the system zero gravity when the integrator adds it). elapsed: time since the previous "
            "imposed state [s], over which the joints' shear displacement accrued (0 for the first). Checks time_step against the critical one and "
            "raises BlockDivergenceError as step() does.")
       .def("set_fixed", [](BlockSystem& s, int b, bool fixed) { checkBlock(s, b); s.setFixed(b, fixed); },
            py::arg("block"), py::arg("fixed"), "Make a block a wall (infinite mass) or free it again.")
-      .def("remove_blocks", &BlockSystem::removeBlocks, py::arg("blocks"),
+      .def("remove_blocks",
+           [](BlockSystem& s, const std::vector<int>& blocks) {
+             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.remove_blocks");
+             s.removeBlocks(blocks);
+           },
+           py::arg("blocks"),
            "Remove blocks; the others keep their order (indices shift down) and their contacts keep their "
            "history.")
       .def_property_readonly("contact_count", &BlockSystem::contactCount)

@@ -114,7 +114,15 @@ void bindCoupling(py::module_& m) {
       .def_property_readonly("fastest_surface_speed", &HydrodynamicCoupling::fastestSurfaceSpeed,
                              "lattice units, last states")
       .def_property_readonly("covered_cells", [](const HydrodynamicCoupling& c) { return c.coverage().cells().size(); })
-      .def("covered_volume", [](const HydrodynamicCoupling& c, int b) { return c.coverage().coveredVolume(b); })
+      .def("covered_volume",
+           [](const HydrodynamicCoupling& c, int b) {
+             if (b < 0 || b >= c.size())
+               throw py::index_error("covered_volume(body = " + std::to_string(b) + "): the coupling has " +
+                                     std::to_string(c.size()) + " bodies (0.." + std::to_string(c.size() - 1) +
+                                     ")");
+             return c.coverage().coveredVolume(b);
+           },
+           py::arg("body"), "Volume of the cells body covers, weighted by its solid fractions [m^3].")
       .def("__len__", &HydrodynamicCoupling::size);
 
   m.def("choose_coupling_steps",

@@ -9,6 +9,7 @@
 #include "pkg/lbm/FluidOutput.hpp"
 #include "pkg/lbm/LatticeUnits.hpp"
 #include "plugin/binding/bindings.hpp"
+#include "plugin/binding/long_runs.hpp"
 
 namespace py = pybind11;
 using namespace rockscour;
@@ -163,7 +164,14 @@ void bindLbm(py::module_& m) {
                              "A copy of the settings (changing it does not change the lattice).")
       // The GIL stays held: a lattice (and Kokkos 3.4's OpenMP back-end) must
       // not be driven from two Python threads at once.
-      .def("step", &FluidLattice::step, py::arg("n") = 1)
+      .def("step",
+           [](FluidLattice& f, long long n) {
+             if (n < 0) throw std::invalid_argument("n = " + std::to_string(n) + " steps must be >= 0");
+             rockscour::binding::runInterruptibly(n, true, [&] { f.step(1); });
+           },
+           py::arg("n") = 1,
+           "Advance n steps. Raises DivergenceError (.step, .cell) at the step the flow blows up; Ctrl-C stops "
+           "it after a whole step (KeyboardInterrupt).")
       .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
              requireGridShape(a, f.shape(), 1, "solid mask");
              f.setSolidCells(std::vector<std::uint8_t>(a.data(), a.data() + a.size())); },

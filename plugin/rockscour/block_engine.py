@@ -289,8 +289,14 @@ class BlockEngine(PluginEngine):
         self._dt = O.dt
 
     def _checkEngines(self, engines):
+        for e in engines:
+            if isinstance(e, BlockEngine) and e is not self and not e.dead and (
+                    not self.mask or not e.mask or self.mask & e.mask):
+                raise EngineError(f"{self.name}: {e.name} in O.engines acts on the same bodies (masks "
+                                  f"{self.mask} and {e.mask}; 0 is every block): each contact force would be "
+                                  f"counted twice; use one BlockEngine, or masks with no bit in common")
         if self.mask:
-            return  # the user keeps the two apart by masks
+            return  # the user keeps YADE's Polyhedra law apart by masks
         for e in engines:
             functors = getattr(getattr(e, "geomDispatcher", None), "functors", [])
             doubled = [type(f).__name__ for f in functors if "Polyhedra_Polyhedra" in type(f).__name__]

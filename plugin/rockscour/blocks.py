@@ -50,10 +50,15 @@ def rotate(q, v):
 def add_block(system, block, material, offset=(0.0, 0.0, 0.0), rotation=(1.0, 0.0, 0.0, 0.0),
               velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0), fixed=False):
     """Add ``block`` (a ConvexBlock) as it was defined, then rotated by the
-    quaternion ``rotation`` about the origin of its defining frame and moved by
-    ``offset`` [m]. Returns the block index."""
+    quaternion ``rotation`` (w, x, y, z; normalised here, as the core does) about
+    the origin of its defining frame and moved by ``offset`` [m]. Returns the
+    block index."""
     position, orientation = system.defined_pose(block)
     rotation = np.asarray(rotation, dtype=float)
+    norm = np.linalg.norm(rotation) if rotation.shape == (4,) else 0.0
+    if not (np.isfinite(norm) and norm > 0):
+        raise ValueError(f"rotation = {rotation.tolist()} must be a finite, non-zero quaternion (w, x, y, z)")
+    rotation = rotation / norm
     position = rotate(rotation, np.asarray(position)) + np.asarray(offset, dtype=float)
     orientation = quaternion_product(rotation, np.asarray(orientation))
     shape = system.add_shape(block)

@@ -6,6 +6,8 @@ Arrays returned to Python have shape ``(nz, ny, nx)`` (vectors ``(3, nz, ny, nx)
 x varying fastest, matching the ParaView files.
 """
 import math
+import numbers
+import os
 
 import numpy as np
 
@@ -22,6 +24,14 @@ _FACE_TYPES = {
     "free_slip": _core.FaceType.free_slip,
 }
 
+
+
+def whole_number(value, name):
+    """``value`` as an int >= 0, or ValueError naming ``name`` (2.7, "10", -5 and
+    True are refused rather than truncated, parsed or ignored)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(f"{name} = {value!r} must be a whole number >= 0")
+    return int(value)
 
 class Fluid:
     """A 3-D lattice Boltzmann fluid (D3Q27, MRT of Suga et al. 2015 or BGK).
@@ -52,9 +62,16 @@ class Fluid:
     def __init__(self, shape, dx, nu=1e-6, rho=1000.0, dt=None, u_lattice=None, u_ref=None,
                  collision="mrt", les=False, c_wale=0.5, gravity=(0.0, 0.0, 0.0),
                  boundaries=None, max_mach=0.1, origin=(0.0, 0.0, 0.0), solid_weighting="holdych"):
+        if isinstance(shape, (str, bytes)) or len(shape) != 3 or not all(
+                isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1 for n in shape):
+            raise ValueError(f"shape must be three whole, positive cell counts (nx, ny, nz), got {shape!r}")
         shape = tuple(int(n) for n in shape)
-        if len(shape) != 3 or min(shape) < 1:
-            raise ValueError(f"shape must be three positive cell counts, got {shape}")
+        try:
+            origin_m = tuple(float(o) for o in origin)
+        except (TypeError, ValueError):
+            origin_m = ()
+        if len(origin_m) != 3 or not all(math.isfinite(o) for o in origin_m):
+            raise ValueError(f"origin must be three finite coordinates [m], got {origin!r}")
         self.units = _core.lattice_units(dx=dx, nu=nu, rho=rho, dt=dt, u_lattice=u_lattice,
                                          u_ref=u_ref, max_mach=max_mach)
         if collision not in ("mrt", "bgk"):
@@ -76,8 +93,11 @@ class Fluid:
             s.set_face(FACES.index(face), self._face_rule(face, rule))
         self.settings = s
         self.lattice = _core.FluidLattice(s)
-        self.origin = tuple(float(o) for o in origin)
-        self._series = None
+        self.origin = origin_m
+
+        self._series = None      # ParaView series being written: (folder, basename) -> series
+        self._series_key = None
+        self._written_step = None  # lattice step of the series' last file
 
     # -- set-up ---------------------------------------------------------
     def _lattice_acceleration(self, g):
@@ -87,7 +107,21 @@ class Fluid:
         return [v / self.units.acceleration for v in g]
 
     def _face_rule(self, face, rule):
-        name, value = (rule, None) if isinstance(rule, str) else (rule[0], rule[1])
+        try:
+            return self._parse_face_rule(face, rule)
+        except (IndexError, TypeError, ValueError) as e:
+            if isinstance(e, ValueError) and str(e).startswith(f"boundary of face {face}"):
+                raise
+            raise ValueError(f"boundary of face {face}: rule {rule!r} is not a rule name or (name, value) "
+                             f"with the value the rule needs ({e})") from None
+
+    def _parse_face_rule(self, face, rule):
+        if isinstance(rule, str):
+            name, value = rule, None
+        elif len(rule) == 2:
+            name, value = rule
+        else:
+            raise ValueError(f"boundary of face {face}: rule {rule!r} must be a name or (name, value)")
         if name not in _FACE_TYPES:
             raise ValueError(f"boundary of face {face}: unknown rule {name!r}; "
                              f"rules are {sorted(_FACE_TYPES)}")
@@ -142,8 +176,15 @@ class Fluid:
         return np.array(self.lattice.total_momentum()) * scale
 
     def set_solid(self, mask):
-        """Fixed solid cells: boolean array (nz, ny, nx), True = solid (no-slip)."""
-        self.lattice.set_solid(np.asarray(mask, dtype=np.uint8))
+        """Fixed solid cells: boolean array (nz, ny, nx), True = solid (no-slip).
+        Integer 0/1 is taken too; fractions (0.5) are refused: a fixed cell is
+        solid or not (partly covered cells belong to moving bodies, ``couple``)."""
+        mask = np.asarray(mask)
+        if mask.dtype != bool:
+            if not np.issubdtype(mask.dtype, np.number) or not np.isin(mask, (0, 1)).all():
+                raise ValueError(f"solid mask must be boolean (or 0/1), got {mask.dtype} values "
+                                 f"{np.unique(mask)[:5].tolist()}")
+        self.lattice.set_solid(mask.astype(np.uint8))
 
     def initialise(self, velocity=None, density=None):
         """Equilibrium state from velocity [m/s] (3, nz, ny, nx) and density [kg/m^3]."""
@@ -155,29 +196,36 @@ class Fluid:
 
     # -- time stepping ----------------------------------------------------
     def run(self, steps, vtk_dir=None, vtk_every=0, basename="fluid"):
-        """Advance ``steps`` time steps. With ``vtk_dir`` and ``vtk_every > 0``,
-        ParaView files are written every ``vtk_every`` steps (and at the end)
-        into vtk_dir, indexed by ``<basename>.pvd``. Raises DivergenceError
-        (step and cell) if the flow blows up."""
-        steps = int(steps)
-        if vtk_dir is None or vtk_every <= 0:
+        """Advance ``steps`` time steps (a whole number >= 0). With ``vtk_dir`` and
+        ``vtk_every > 0``, ParaView files are written every ``vtk_every`` steps
+        (and at the end) into vtk_dir, indexed by ``<basename>.pvd``. Raises
+        DivergenceError (step and cell) if the flow blows up."""
+        steps = whole_number(steps, "steps")
+        vtk_every = whole_number(vtk_every, "vtk_every")
+        if vtk_dir is None or vtk_every == 0:
             self.lattice.step(steps)
             return
-        if self._series is None:
-            self._series = _core.VtkImageSeries(str(vtk_dir), basename)
-            self.write_vtk()
+        self.write_vtk(vtk_dir, basename)
         done = 0
         while done < steps:
-            chunk = min(int(vtk_every), steps - done)
+            chunk = min(vtk_every, steps - done)
             self.lattice.step(chunk)
             done += chunk
-            self.write_vtk()
+            self.write_vtk(vtk_dir, basename)
 
     def write_vtk(self, vtk_dir=None, basename="fluid"):
-        """Write the current state as one .vti file of the .pvd series."""
-        if self._series is None:
-            self._series = _core.VtkImageSeries(str(vtk_dir or "."), basename)
-        _core.write_fluid_vtk(self._series, self.lattice, self.units, self.origin)
+        """Write the current state as one .vti file of the ``<basename>.pvd``
+        series in ``vtk_dir`` (default: the series written last, else "."). A
+        folder or basename other than the last one starts a series there; a
+        second call at the same step writes nothing more."""
+        key = (os.path.abspath(str(vtk_dir)), basename) if vtk_dir is not None else self._series_key
+        if key is None:
+            key = (os.path.abspath("."), basename)
+        if key != self._series_key:
+            self._series, self._series_key, self._written_step = _core.VtkImageSeries(*key), key, None
+        if self._written_step != self.lattice.steps:
+            _core.write_fluid_vtk(self._series, self.lattice, self.units, self.origin)
+            self._written_step = self.lattice.steps
         return self._series.pvd_path
 
     # -- fields (SI) ------------------------------------------------------

@@ -1,0 +1,16 @@
+#pragma once
+// Memory a new allocation can have now [bytes]: Linux's MemAvailable (free
+// plus reclaimable cache), else the free physical pages; 0 when unknown.
+// Large grids are checked against it before they are allocated: with
+// overcommit an allocation too big "succeeds" and the process is killed later.
+#include <cstdint>
+#include <string>
+
+namespace rockscour {
+
+std::uint64_t availableMemoryBytes();
+
+// "1.5 GiB"-style text of a byte count.
+std::string bytesText(double bytes);
+
+}  // namespace rockscour
