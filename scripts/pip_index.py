@@ -37,19 +37,21 @@ class IndexFailure(RuntimeError):
 
 
 def pip_settings():
-    """pip's effective settings as {option: [values]} (last file wins, the
-    environment over files, as pip reads them)."""
+    """pip's effective settings as {option: [values]}, as its download command reads
+    them: the environment (PIP_*) over the [download] section over [global]
+    (`pip config list` has already merged the files, later files winning, and
+    prints its keys sorted, not in precedence)."""
     out = subprocess.run([PYTHON, "-m", "pip", "config", "list"], capture_output=True, text=True)
-    settings = {}
-    # pip prints files in load order (global, user, site), then the environment
+    by_section = {}
     for line in out.stdout.splitlines():
-        m = re.match(r"^([^.=]*)\.([\w-]+)='(.*)'$", line.strip())
-        if not m:
-            continue
-        section, option, value = m.groups()
-        if section not in ("global", "download", "install", ":env:"):
-            continue
-        settings[option] = value.split() if option in ("extra-index-url", "find-links") else [value]
+        m = re.match(r"""^([^.=]*)\.([\w-]+)=(['"])(.*)\3$""", line.strip())
+        if m:
+            section, option, _, value = m.groups()
+            by_section.setdefault(section, {})[option] = value
+    settings = {}
+    for section in ("global", "download", ":env:"):  # lowest precedence first
+        for option, value in by_section.get(section, {}).items():
+            settings[option] = value.split() if option in ("extra-index-url", "find-links") else [value]
     return settings
 
 
@@ -98,11 +100,11 @@ def _retry(what, fn):
     for attempt in range(1, ATTEMPTS + 1):
         try:
             return fn()
-        except (urllib.error.URLError, OSError) as e:
-            client_error = isinstance(e, urllib.error.HTTPError) and 400 <= e.code < 500
+        except (urllib.error.URLError, OSError, ValueError) as e:  # ValueError: a malformed URL
+            client_error = isinstance(e, ValueError) or isinstance(e, urllib.error.HTTPError) and 400 <= e.code < 500
             if attempt == ATTEMPTS or client_error:  # a 404 stays a 404
                 raise IndexFailure(f"{what}: {e}") from e
-            time.sleep(2 * attempt)
+            time.sleep(attempt)
 
 
 def project_files(index, project, settings):
@@ -113,8 +115,8 @@ def project_files(index, project, settings):
 
     def get():
         with opener(settings).open(request, timeout=timeout(settings)) as r:
-            return r.headers.get("Content-Type", ""), r.read()
-    kind, body = _retry(f"listing {base}", get)
+            return r.headers.get("Content-Type", ""), r.read(), r.geturl()
+    kind, body, base = _retry(f"listing {base}", get)  # links are relative to where a redirect led
     if "json" in kind:
         return [{"filename": f["filename"], "url": urllib.parse.urljoin(base, f["url"]),
                  "sha256": f.get("hashes", {}).get("sha256")} for f in json.loads(body)["files"]]
@@ -158,7 +160,7 @@ def download(url, dest, sha256, settings):
         _retry(f"downloading {url}", get)
         got = sha256_of(tmp)
         if got != sha256:
-            raise IndexFailure(f"{url}: sha256 {got}, expected {sha256} (not the pinned file)")
+            raise IndexFailure(f"{url}: sha256 {got}, pinned {sha256} (not the pinned file)")
         os.chmod(tmp, 0o644)
         os.replace(tmp, dest)
     finally:
@@ -212,7 +214,10 @@ def lock(requirements_in, requirements_txt):
         if not m:
             raise IndexFailure(f"{requirements_in}: '{line}' is not pinned as name==version")
         name, version = m.groups()
-        files = project_files(index_urls(settings)[0], name, settings)
+        indexes = index_urls(settings)
+        if not indexes:
+            raise IndexFailure("pip is configured with no index (no-index): nothing to lock against")
+        files = project_files(indexes[0], name, settings)
         hashes = sorted({f["sha256"] for f in files
                          if f["sha256"] and release_of(f["filename"]) == (canonical(name), version)})
         if not hashes:

@@ -37,7 +37,8 @@ STAGE="start"
 HINT="see the message above"
 stage() { STAGE="$1"; HINT="$2"; }
 die()  { echo "SETUP FAILED at step \"$STAGE\": $*" >&2; exit 1; }
-trap 'rc=$?; echo "SETUP FAILED at step \"$STAGE\" (exit $rc): $HINT" >&2' ERR
+# (set -E passes the trap into command substitutions: only the top level speaks)
+trap 'rc=$?; (( BASH_SUBSHELL == 0 )) && echo "SETUP FAILED at step \"$STAGE\" (exit $rc): $HINT" >&2' ERR
 
 T0=$SECONDS
 

@@ -107,7 +107,11 @@ def test_body_wider_than_a_periodic_length_is_refused():
     c = coverage(shape=(16, 16, 16))
     with pytest.raises(ValueError, match="wider than the periodic length 16.* along x"):
         c.add_sphere(12.0)
-    c.add_sphere(8.0)  # diameter = the period: touches its image, no overlap
+    with pytest.raises(ValueError, match="plus one cell"):  # its cells, straddling one, would reach its image
+        c.add_sphere(8.0)
+    c.add_sphere(7.5)  # 15 cells + the one it straddles: one period, its whole volume covered
+    c.update(np.array([[8.3, 8.3, 8.3]]), IDENTITY)
+    assert abs(c.covered_volume(0) / (4 / 3 * math.pi * 7.5 ** 3) - 1) < 0.01
     only_z = coverage(shape=(16, 16, 16), periodic=(False, False, True))
     with pytest.raises(ValueError, match="along z"):
         only_z.add_sphere(12.0)

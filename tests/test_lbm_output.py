@@ -165,17 +165,20 @@ def test_no_output_without_vtk_dir(tmp_path, monkeypatch):
 
 def test_output_goes_where_asked_once_per_step(tmp_path):
     """write_vtk('B') or run(vtk_dir='B') after output to A writes to B (it
-    wrote to A); writing twice at one step adds one file and one .pvd entry."""
+    wrote to A), and back to A appends to A's series; writing twice at one
+    step adds one file and one .pvd entry."""
     f = make_fluid(False)
     f.write_vtk(tmp_path / "A")
     f.write_vtk(tmp_path / "A")                      # same step: nothing new
     f.run(2, vtk_dir=tmp_path / "A", vtk_every=1)
     f.write_vtk(tmp_path / "B")
     f.run(1, vtk_dir=tmp_path / "C", vtk_every=1)
-    f.write_vtk()                                    # the series written last
+    f.write_vtk()                                    # the series written last: C, same step
+    f.run(1)
+    f.write_vtk(tmp_path / "A")                      # back to A: appended to its series
     steps = {name: [s for s, _ in read_pvd(tmp_path / name / "fluid.pvd")] for name in "ABC"}
     print(steps)
-    assert len(steps["A"]) == 3 and len(set(steps["A"])) == 3
+    assert len(steps["A"]) == 4 and len(set(steps["A"])) == 4
     assert len(steps["B"]) == 1
     assert len(steps["C"]) == 2 and len(set(steps["C"])) == 2
-    assert len(list((tmp_path / "A").glob("*.vti"))) == 3
+    assert len(list((tmp_path / "A").glob("*.vti"))) == 4

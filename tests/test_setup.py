@@ -15,6 +15,10 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCANNED = ("scripts", "bench", ".ci", "examples")
+# These reach the package index (CI and a fresh set-up always do); an offline
+# machine with a finished build may skip them with ROCKSCOUR_OFFLINE=1.
+needs_index = pytest.mark.skipif(os.environ.get("ROCKSCOUR_OFFLINE") == "1",
+                                 reason="ROCKSCOUR_OFFLINE=1: the package index is not reached")
 PIN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*(\[[A-Za-z0-9,._-]+\])?==[A-Za-z0-9.+!$-]+$")
 # pip options that take a value (the value is not a package)
 VALUED = {"-r", "--requirement", "-c", "--constraint", "-d", "--dest", "-t", "--target", "-i", "--index-url",
@@ -145,6 +149,7 @@ def _no_cache_env(**extra):
     return env
 
 
+@needs_index
 def test_kokkos_source_fetched_from_empty_folder(tmp_path):
     """The fetch path a new user's first configure takes, from nothing: the sdist
     arrives with the pinned sha256 and holds the Kokkos release tree."""
@@ -160,6 +165,7 @@ def test_kokkos_source_fetched_from_empty_folder(tmp_path):
         assert "pykokkos-base-0.0.7/external/kokkos/CMakeLists.txt" in tar.getnames()
 
 
+@needs_index
 def test_kokkos_fetch_refuses_wrong_pin_and_says_why(tmp_path):
     """A file whose sha256 is not the pin is never kept; an index that cannot be
     reached gives a message naming pip's configuration."""
@@ -177,6 +183,7 @@ def test_kokkos_fetch_refuses_wrong_pin_and_says_why(tmp_path):
     assert "127.0.0.1:9" in run.stderr and "pip config list" in run.stderr, run.stderr
 
 
+@needs_index
 def test_bench_pins_still_served(tmp_path):
     """Every pinned, hashed file of the peer benchmark's venv is still served
     (downloaded, not installed; no cache)."""
@@ -186,6 +193,26 @@ def test_bench_pins_still_served(tmp_path):
                          env=_no_cache_env())
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert len(os.listdir(tmp_path)) == len(requirements(os.path.join(REPO, "bench", "requirements-lbmpy.txt")))
+
+
+def test_pip_settings_are_read_with_pips_precedence(tmp_path):
+    """The index comes from PIP_INDEX_URL over a config file's [download] over
+    its [global], as pip reads them (`pip config list` prints keys sorted)."""
+    config = tmp_path / "pip.conf"
+    config.write_text("[global]\nindex-url = https://global.invalid/simple\nfind-links = /nowhere\n")
+    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import pip_index as p; s = p.pip_settings(); "
+             "print(p.index_urls(s)[0], s.get('find-links'))")
+    def index(**env):
+        run = subprocess.run([sys.executable, "-c", probe, os.path.join(REPO, "scripts")], capture_output=True,
+                             text=True, env={**{k: v for k, v in os.environ.items() if not k.startswith("PIP_")},
+                                             "PIP_CONFIG_FILE": str(config), **env})
+        assert run.returncode == 0, run.stderr
+        return run.stdout.split(None, 1)
+    assert index() == ["https://global.invalid/simple", "['/nowhere']\n"]
+    assert index(PIP_INDEX_URL="https://env.invalid/simple", PIP_FIND_LINKS="") == [
+        "https://env.invalid/simple", "[]\n"]
+    config.write_text(config.read_text() + "[download]\nindex-url = https://download.invalid/simple\n")
+    assert index()[0] == "https://download.invalid/simple"
 
 
 def test_failed_setup_step_says_which_and_what_to_do(tmp_path):

@@ -39,14 +39,16 @@ int SolidCoverage::addSphere(double radius) {
 }
 
 int SolidCoverage::addBody(Body&& b) {
-  // Wider than a periodic length, a body would overlap its own image: its
-  // fractions would wrap onto themselves and come out wrong.
+  // A body's cells along a periodic axis must not reach its own image: the
+  // bounding diameter plus the one cell it may straddle, at most the period
+  // (cover() keeps at most one period of cells; beyond it a fraction would be
+  // dropped or wrap onto the body itself).
   const char axis[] = "xyz";
   for (int a = 0; a < 3; ++a)
-    require(!grid_.periodic[a] || 2 * b.boundingRadius <= grid_.cells[a] * grid_.dx,
+    require(!grid_.periodic[a] || 2 * b.boundingRadius + grid_.dx <= grid_.cells[a] * grid_.dx,
             "body " + std::to_string(size()) + ": bounding diameter " + std::to_string(2 * b.boundingRadius) +
-                " m is wider than the periodic length " + std::to_string(grid_.cells[a] * grid_.dx) +
-                " m along " + axis[a] + ", so it would overlap its own periodic image: make the domain longer "
+                " m plus one cell is wider than the periodic length " + std::to_string(grid_.cells[a] * grid_.dx) +
+                " m along " + axis[a] + ", so it would reach its own periodic image: make the domain longer "
                 "along " + axis[a] + " or the body smaller");
   bodies_.push_back(std::move(b));
   return size() - 1;

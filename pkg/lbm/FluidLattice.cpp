@@ -60,7 +60,9 @@ void FluidLattice::validate() const {
   const double perCell = 2.0 * d3q27::Q * sizeof(Real) + sizeof(CellKindView::value_type) + 1 +
                          4.0 * sizeof(Real) + (s.les ? 7.0 * sizeof(Real) : 0.0);
   const double need = perCell * double(s.shape.cells());
-  const std::uint64_t available = availableMemoryBytes();
+  // Host memory only: a device back-end's Views live in the device's memory.
+  const std::uint64_t available =
+      Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible ? availableMemoryBytes() : 0;
   require(available == 0 || need <= double(available),
           "grid shape (" + std::to_string(s.shape.nx) + ", " + std::to_string(s.shape.ny) + ", " +
               std::to_string(s.shape.nz) + ") needs about " + bytesText(need) + " (" +

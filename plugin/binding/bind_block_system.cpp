@@ -12,7 +12,9 @@
 
 namespace py = pybind11;
 using namespace rockscour::dem;
+using rockscour::binding::RunGuard;
 using rockscour::binding::toArray;
+using rockscour::binding::whenIdle;
 
 namespace {
 
@@ -84,10 +86,11 @@ void bindBlockSystem(py::module_& m) {
            "time_step [s] (0: set later, after the blocks); gravity [m/s^2]; damping: Cundall alpha in [0, 1); "
            "verlet_margin: collider skin [m] (< 0: 0.1 x mean bounding radius of the moving blocks); solver: 'dedicated' or 'glpk' "
            "(reference, one thread).")
-      .def("add_shape", &BlockSystem::addShape, py::arg("block"),
+      .def("add_shape", whenIdle("BlockSystem.add_shape", &BlockSystem::addShape), py::arg("block"),
            "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes.")
       .def("add_material",
            [](BlockSystem& s, double density, double kn, double ks, double phi, double c, double t, double zeta) {
+             RunGuard::requireIdle(&s, "BlockSystem.add_material");
              return s.addMaterial({density, kn, ks, phi, c, t, zeta});
            },
            py::arg("density") = 2600.0, py::arg("normal_stiffness") = 1e10, py::arg("shear_stiffness") = 1e10,
@@ -98,6 +101,7 @@ void bindBlockSystem(py::module_& m) {
            "of critical damping (0..1). Returns the material index.")
       .def("set_material",
            [](BlockSystem& s, int index, double density, double kn, double ks, double phi, double c, double t, double zeta) {
+             RunGuard::requireIdle(&s, "BlockSystem.set_material");
              s.setMaterial(index, {density, kn, ks, phi, c, t, zeta});
            },
            py::arg("index"), py::arg("density") = 2600.0, py::arg("normal_stiffness") = 1e10, py::arg("shear_stiffness") = 1e10,
@@ -107,7 +111,7 @@ void bindBlockSystem(py::module_& m) {
       .def("add_block",
            [](BlockSystem& s, int shape, int material, const Eigen::Vector3d& x, const Eigen::Vector4d& q,
               const Eigen::Vector3d& v, const Eigen::Vector3d& w, bool fixed) {
-             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.add_block");
+             RunGuard::requireIdle(&s, "BlockSystem.add_block");
              return s.addBlock(shape, material, x, quaternion(q), v, w, fixed);
            },
            py::arg("shape"), py::arg("material"), py::arg("position"),
@@ -125,30 +129,34 @@ void bindBlockSystem(py::module_& m) {
            "(position, orientation) that places a block of this shape exactly where its ConvexBlock was defined.")
       .def_property_readonly("critical_time_step", &BlockSystem::criticalTimeStep,
                              "min over moving blocks of sqrt(m/k) and sqrt(I_min/(k R^2)), k = jkn x largest face area [s].")
-      .def_property("time_step", [](const BlockSystem& s) { return s.settings().timeStep; }, &BlockSystem::setTimeStep,
+      .def_property("time_step", [](const BlockSystem& s) { return s.settings().timeStep; }, whenIdle("BlockSystem.time_step", &BlockSystem::setTimeStep),
                     "dt [s]; refused above critical_time_step.")
-      .def_property("gravity", [](const BlockSystem& s) { return s.settings().gravity; }, &BlockSystem::setGravity,
+      .def_property("gravity", [](const BlockSystem& s) { return s.settings().gravity; }, whenIdle("BlockSystem.gravity", &BlockSystem::setGravity),
                     "[m/s^2]")
-      .def_property("damping", [](const BlockSystem& s) { return s.settings().damping; }, &BlockSystem::setDamping,
+      .def_property("damping", [](const BlockSystem& s) { return s.settings().damping; }, whenIdle("BlockSystem.damping", &BlockSystem::setDamping),
                     "Cundall local damping alpha in [0, 1).")
       .def_property("solver",
                     [](const BlockSystem& s) { return s.settings().solver == OverlapSolver::Glpk ? "glpk" : "dedicated"; },
-                    [](BlockSystem& s, const std::string& n) { s.setSolver(solverNamed(n)); },
+                    [](BlockSystem& s, const std::string& n) {
+                      RunGuard::requireIdle(&s, "BlockSystem.solver");
+                      s.setSolver(solverNamed(n));
+                    },
                     "Overlap LP solver: 'dedicated' (default) or 'glpk' (reference, one thread).")
       .def("step",
            [](BlockSystem& s, long long steps) {
              if (steps < 0) throw std::invalid_argument("steps = " + std::to_string(steps) + " must be >= 0");
-             rockscour::binding::RunGuard guard(&s, "BlockSystem.step");
+             RunGuard guard(&s, "BlockSystem.step");
              py::gil_scoped_release release;
+             if (steps == 0) s.step(0);  // still refuses an unset or too large time step
              rockscour::binding::runInterruptibly(steps, false, [&] { s.step(1); });
            },
            py::arg("steps") = 1,
            "Advance `steps` time steps. Raises BlockDivergenceError (.step, .block) at the step a block's state "
            "turns non-finite, a contact overlaps more than half a block's bounding radius, or a block moves more "
            "than half its radius or turns more than 0.5 rad in one step. Ctrl-C stops it after a whole step "
-           "(KeyboardInterrupt). Releases the GIL; a second thread's step, or a change to the system from "
-           "another thread meanwhile, is refused.")
-      .def("bond_contacts", &BlockSystem::bondContacts,
+           "(KeyboardInterrupt). Releases the GIL: a second thread's step and every setter of the system are "
+           "refused meanwhile (RuntimeError); reading positions or contacts then sees a state being computed.")
+      .def("bond_contacts", whenIdle("BlockSystem.bond_contacts", &BlockSystem::bondContacts),
            "Bond the joints now overlapping (by any amount; blocks placed exactly face to face do not overlap) "
            "whose materials have cohesion or tensile strength; returns how many.")
       .def("__len__", &BlockSystem::size)
@@ -178,14 +186,23 @@ void bindBlockSystem(py::module_& m) {
            "frame: origin at the centroid, principal axes (the frame `orientations` turn to the world)")
       .def("world_vertices", [](const BlockSystem& s, int b) { checkBlock(s, b); return toArray(s.worldVertices(b)); },
            py::arg("block"), "(k, 3) corners of a block in the world [m].")
-      .def("set_velocity", [](BlockSystem& s, int b, const Eigen::Vector3d& v) { checkBlock(s, b); s.setVelocity(b, v); },
+      .def("set_velocity",
+           [](BlockSystem& s, int b, const Eigen::Vector3d& v) {
+             RunGuard::requireIdle(&s, "BlockSystem.set_velocity");
+             checkBlock(s, b);
+             s.setVelocity(b, v);
+           },
            py::arg("block"), py::arg("velocity"))
       .def("set_angular_velocity",
-           [](BlockSystem& s, int b, const Eigen::Vector3d& w) { checkBlock(s, b); s.setAngularVelocity(b, w); },
+           [](BlockSystem& s, int b, const Eigen::Vector3d& w) {
+             RunGuard::requireIdle(&s, "BlockSystem.set_angular_velocity");
+             checkBlock(s, b);
+             s.setAngularVelocity(b, w);
+           },
            py::arg("block"), py::arg("angular_velocity"))
       .def("set_pose",
            [](BlockSystem& s, int b, const Eigen::Vector3d& x, const Eigen::Vector4d& q) {
-             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.set_pose");
+             RunGuard::requireIdle(&s, "BlockSystem.set_pose");
              checkBlock(s, b);
              s.setPose(b, x, quaternion(q));
            },
@@ -194,7 +211,7 @@ void bindBlockSystem(py::module_& m) {
       .def("impose_states",
            [](BlockSystem& s, const rockscour::binding::Points& x, const rockscour::binding::Points& q,
               const rockscour::binding::Points& v, const rockscour::binding::Points& w, long long step) {
-             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.impose_states");
+             RunGuard::requireIdle(&s, "BlockSystem.impose_states");
              s.imposeStates(rockscour::binding::toPoints(x, "positions"), toQuaternions(q),
                             rockscour::binding::toPoints(v, "velocities"),
                             rockscour::binding::toPoints(w, "angular_velocities"), step);
@@ -207,7 +224,7 @@ void bindBlockSystem(py::module_& m) {
            "messages count in it). Raises BlockDivergenceError naming a non-finite one.")
       .def("compute_contact_forces",
            [](BlockSystem& s, double elapsed) {
-             rockscour::binding::RunGuard guard(&s, "BlockSystem.compute_contact_forces");
+             RunGuard guard(&s, "BlockSystem.compute_contact_forces");
              py::gil_scoped_release release;
              s.computeContactForces(elapsed);
            },
@@ -216,11 +233,16 @@ void bindBlockSystem(py::module_& m) {
            "give the system zero gravity when the integrator adds it). elapsed: time since the previous "
            "imposed state [s], over which the joints' shear displacement accrued (0 for the first). Checks time_step against the critical one and "
            "raises BlockDivergenceError as step() does.")
-      .def("set_fixed", [](BlockSystem& s, int b, bool fixed) { checkBlock(s, b); s.setFixed(b, fixed); },
+      .def("set_fixed",
+           [](BlockSystem& s, int b, bool fixed) {
+             RunGuard::requireIdle(&s, "BlockSystem.set_fixed");
+             checkBlock(s, b);
+             s.setFixed(b, fixed);
+           },
            py::arg("block"), py::arg("fixed"), "Make a block a wall (infinite mass) or free it again.")
       .def("remove_blocks",
            [](BlockSystem& s, const std::vector<int>& blocks) {
-             rockscour::binding::RunGuard::requireIdle(&s, "BlockSystem.remove_blocks");
+             RunGuard::requireIdle(&s, "BlockSystem.remove_blocks");
              s.removeBlocks(blocks);
            },
            py::arg("blocks"),

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <unordered_set>
+#include <utility>
 
 #include <pybind11/pybind11.h>
 
@@ -58,5 +59,14 @@ class RunGuard {
   }
   const void* object_;
 };
+
+// A member function as a Python method refused while its object runs in another thread.
+template <class T, class R, class... Args>
+auto whenIdle(const char* what, R (T::*method)(Args...)) {
+  return [what, method](T& self, Args... args) -> R {
+    RunGuard::requireIdle(&self, what);
+    return (self.*method)(std::forward<Args>(args)...);
+  };
+}
 
 }  // namespace rockscour::binding

@@ -95,9 +95,8 @@ class Fluid:
         self.lattice = _core.FluidLattice(s)
         self.origin = origin_m
 
-        self._series = None      # ParaView series being written: (folder, basename) -> series
-        self._series_key = None
-        self._written_step = None  # lattice step of the series' last file
+        self._series = {}          # ParaView series: (folder, basename) -> [series, step of its last file]
+        self._series_key = None    # the one written last
 
     # -- set-up ---------------------------------------------------------
     def _lattice_acceleration(self, g):
@@ -215,18 +214,19 @@ class Fluid:
 
     def write_vtk(self, vtk_dir=None, basename="fluid"):
         """Write the current state as one .vti file of the ``<basename>.pvd``
-        series in ``vtk_dir`` (default: the series written last, else "."). A
-        folder or basename other than the last one starts a series there; a
-        second call at the same step writes nothing more."""
+        series in ``vtk_dir`` (default: the series written last, else "."). Each
+        folder and basename keeps its own series (going back to one appends to
+        it); a second call at the same step writes nothing more."""
         key = (os.path.abspath(str(vtk_dir)), basename) if vtk_dir is not None else self._series_key
-        if key is None:
-            key = (os.path.abspath("."), basename)
-        if key != self._series_key:
-            self._series, self._series_key, self._written_step = _core.VtkImageSeries(*key), key, None
-        if self._written_step != self.lattice.steps:
-            _core.write_fluid_vtk(self._series, self.lattice, self.units, self.origin)
-            self._written_step = self.lattice.steps
-        return self._series.pvd_path
+        key = key or (os.path.abspath("."), basename)
+        entry = self._series.setdefault(key, [None, None])
+        if entry[0] is None:
+            entry[0] = _core.VtkImageSeries(*key)
+        if entry[1] != self.lattice.steps:
+            _core.write_fluid_vtk(entry[0], self.lattice, self.units, self.origin)
+            entry[1] = self.lattice.steps
+        self._series_key = key
+        return entry[0].pvd_path
 
     # -- fields (SI) ------------------------------------------------------
     def velocity(self):
