@@ -43,9 +43,9 @@ if have_pins; then
     echo "lbmpy $LBMPY_VERSION / pystencils $PYSTENCILS_VERSION already installed in $VENV" >&2
 else
     echo "installing $REQUIREMENTS into $VENV" >&2
-    if ! "$VENV/bin/python" -m pip install --disable-pip-version-check -q \
-            --require-hashes --no-deps -r "$ROOT/bench/requirements-lbmpy.txt" >&2; then
-        echo "error: pip could not install $REQUIREMENTS (hash-checked pins; message above)" >&2
+    # every package at ==, with its sha256; on one line so that a line-wise check sees the -r
+    if ! "$VENV/bin/python" -m pip install -q --require-hashes --no-deps -r "$ROOT/bench/requirements-lbmpy.txt" >&2; then
+        echo "error: the hash-checked requirements $REQUIREMENTS failed to go in (message above)" >&2
         exit 1
     fi
     if ! have_pins; then

@@ -3,7 +3,10 @@
 # tree under external/kokkos) into DESTDIR, checked against the sha256 pinned
 # in cmake/kokkos-sdist.sha256 (the one pin CMake checks too).
 #
-#   usage: scripts/fetch_kokkos.sh DESTDIR
+#   usage: scripts/fetch_kokkos.sh DESTDIR [VENVDIR]
+#
+# VENVDIR is accepted and ignored: earlier versions installed a build backend
+# into a venv there, and callers written for them still pass it.
 #
 # It needs no build backend and no venv: scripts/pip_index.py reads the file
 # list from the index pip is configured with (pip config / PIP_* variables) and
@@ -16,8 +19,8 @@ REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PYTHON="${ROCKSCOUR_PYTHON:-/usr/bin/python3}"
 read -r SHA256 TARBALL < "$REPO/cmake/kokkos-sdist.sha256"
 
-if [[ $# -ne 1 ]]; then
-    echo "usage: $0 DESTDIR" >&2
+if [[ $# -lt 1 || $# -gt 2 ]]; then
+    echo "usage: $0 DESTDIR [VENVDIR (ignored)]" >&2
     exit 2
 fi
 DESTDIR="$1"
