@@ -27,6 +27,8 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # libglpk-dev ships no CMake config, so header and library are looked up).
 find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
 find_library(GLPK_LIBRARY glpk REQUIRED)
+# Qhull (reentrant C library): convex hulls of block vertices.
+find_package(Qhull REQUIRED CONFIG)
 
 message(STATUS "rockscour: Eigen ${Eigen3_VERSION}, VTK ${VTK_VERSION}, OpenMP ${OpenMP_CXX_VERSION}, GLPK ${GLPK_LIBRARY}")
 
@@ -62,7 +64,7 @@ add_library(rockscour::core ALIAS rockscour_core)
 target_include_directories(rockscour_core ${_rs_vis} "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_features(rockscour_core ${_rs_vis} cxx_std_17)
 target_link_libraries(rockscour_core ${_rs_vis}
-  Kokkos::kokkos Eigen3::Eigen ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ${GLPK_LIBRARY})
+  Kokkos::kokkos Eigen3::Eigen ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ${GLPK_LIBRARY} Qhull::qhull_r)
 target_include_directories(rockscour_core SYSTEM ${_rs_vis} "${GLPK_INCLUDE_DIR}")
 if(ROCKSCOUR_SINGLE_PRECISION)
   target_compile_definitions(rockscour_core ${_rs_vis} ROCKSCOUR_SINGLE_PRECISION=1)

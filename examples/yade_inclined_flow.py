@@ -45,7 +45,12 @@ corners = np.array([[0, 0, 0], [0.021, 0, 0], [0, 0.019, 0], [0.022, 0.020, 0],
                     [0.002, 0.001, 0.017], [0.018, 0.0, 0.019], [0.001, 0.018, 0.016], [0.020, 0.021, 0.018]])
 stone = O.bodies.append(block(vertices=corners + (0.05, 0.03, 0.0), material="granite"))
 
-water = FluidEngine(label="water", shape=SHAPE, dx=DX, nu=1e-6, rho=1000.0, uRef=1.5, uLattice=0.05,
+# The lattice velocity 0.05 stands for the fastest water expected (Mach 0.087
+# there, under maxMach = 0.1): the flow gains about g sin 30 per second on
+# average and its fastest cells half as much again (measured: 1.73 m/s at
+# 0.234 s). A longer run with the same uRef would warn (MachWarning).
+U_REF = max(1.5, 1.6 * 9.81 * math.sin(SLOPE) * DURATION)
+water = FluidEngine(label="water", shape=SHAPE, dx=DX, nu=1e-6, rho=1000.0, uRef=U_REF, uLattice=0.05,
                     les=True, gravity=G, solidWeighting="linear", boundaries={"z-": "no_slip", "z+": "free_slip"},
                     vtkDir=os.path.join(OUT, "water"), vtkPeriod=DURATION / 5)
 O.engines = [

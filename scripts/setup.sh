@@ -25,7 +25,7 @@ APT_PACKAGES=(
     libeigen3-dev pybind11-dev libvtk9-dev
     python3-dev python3-pytest python3-numpy python3-matplotlib
     python3-venv python3-pip
-    libglpk-dev libboost-python1.74-dev yade
+    libglpk-dev libqhull-dev libboost-python1.74-dev yade
 )
 
 step() { echo "==> [setup] $*"; }

@@ -94,6 +94,47 @@ def test_pyramid_apex_shared_by_four_faces():
     assert blk.volume == pytest.approx(4 / 3, rel=1e-13)  # base 2x2, height 1
 
 
+def test_hull_of_many_vertices_is_exact_and_order_free():
+    """A prism on a regular 31-gon (62 vertices, 33 faces): volume and inertia
+    against the analytic values, the same block whatever the vertex order."""
+    n, R, h = 31, 0.7, 0.4
+    t = 2 * np.pi * np.arange(n) / n
+    ring = np.stack([R * np.cos(t), R * np.sin(t)], axis=1)
+    points = np.vstack([np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, h)]]) + (3.0, -2.0, 1.0)
+    area = 0.5 * n * R * R * np.sin(2 * np.pi / n)
+    Izz = area * h * R * R * (2 + np.cos(2 * np.pi / n)) / 6  # polar moment of a regular polygon, times h
+    for order in (np.arange(2 * n), np.random.default_rng(3).permutation(2 * n)):
+        blk = Block.from_vertices(points[order])
+        print("31-gon prism: faces", len(blk.normals), "volume", blk.volume, "exact", area * h,
+              "I_zz", blk.inertia[2, 2], "exact", Izz)
+        assert len(blk.normals) == n + 2 and len(blk.vertices) == 2 * n
+        assert blk.volume == pytest.approx(area * h, rel=1e-13)
+        assert blk.inertia[2, 2] == pytest.approx(Izz, rel=1e-12)
+        assert np.allclose(blk.centroid, (3.0, -2.0, 1.0 + h / 2), atol=1e-14)
+
+
+def test_too_many_faces_are_refused_at_once():
+    """Points on a sphere: their hull has about 2n faces, more than the 64 a
+    block may have. Refused when built, naming both counts (it used to take
+    minutes for 400 points and fail only at add_block)."""
+    rng = np.random.default_rng(4)
+    for n in (40, 400, 4000):
+        p = rng.normal(size=(n, 3))
+        p /= np.linalg.norm(p, axis=1)[:, None]
+        refused(lambda: Block.from_vertices(p), f"the {n} vertices has", "at most 64")
+        with pytest.raises(ValueError) as info:
+            Block.from_vertices(p)
+        assert int(str(info.value).split(" faces;")[0].split()[-1]) > 64
+    # the plane route: more than 64 planes refused before the corners are searched
+    t = 2 * np.pi * np.arange(70) / 70
+    side = np.c_[np.cos(t), np.sin(t), np.zeros(70)]
+    normals = np.vstack([side, [[0, 0, 1], [0, 0, -1]]])
+    refused(lambda: Block.from_planes(normals, [1.0] * 72), "72 face planes given", "at most 64")
+    refused(lambda: Block.from_planes(normals, [1.0] * 72, drop_redundant=True), "72 faces", "at most 64")
+    refused(lambda: Block.from_planes(np.tile(normals, (4, 1)), [1.0] * 288, drop_redundant=True),
+            "288 face planes", "at most 256")
+
+
 def test_bad_definitions_are_refused_with_the_culprit_named():
     refused(lambda: Block.from_planes(AXES[:5], [0.5] * 5), "open", "(0, 0, -1)")
     refused(lambda: Block.from_planes(np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0.0]]),

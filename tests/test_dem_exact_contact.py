@@ -70,3 +70,53 @@ def test_rotated_stacks_of_three_cubes_settle(damping):
         settlement = 6 * rho * g * h / jkn
         assert np.abs(system.positions[1:] - before[1:]).max() < 2 * settlement + 1e-12
 
+
+
+def _placed(pairs, rotation=(1.0, 0.0, 0.0, 0.0), stiffness=1e10):
+    """A system of cubes (edge, centre z) and the error of its first step, or None."""
+    system = blocks.BlockSystem(gravity=(0, 0, 0))
+    m = system.add_material(normal_stiffness=stiffness, shear_stiffness=stiffness)
+    for edge, z in pairs:
+        blocks.add_block(system, blocks.box(edge, edge, edge, centre=(0, 0, z)), m, rotation=rotation)
+    system.time_step = 0.5 * system.critical_time_step
+    try:
+        system.step(1)
+    except blocks.BlockDivergenceError as e:
+        print(e)
+        return e
+    return None
+
+
+@pytest.mark.parametrize("rotation", [(1.0, 0.0, 0.0, 0.0), ROTATION])
+def test_blocks_placed_inside_each_other_are_named(rotation):
+    """Two blocks at one pose (no direction to push them apart: the overlap's
+    normal is undefined) and a block inside a larger one are refused at step 0
+    saying what is wrong, not as an infinite overlap of a too soft contact."""
+    for pairs, share in (([(0.1, 0.05), (0.1, 0.05)], "100 %"), ([(0.1, 0.05), (0.04, 0.05)], "100 %")):
+        e = _placed(pairs, rotation)
+        assert e is not None and e.step == 0
+        text = str(e)
+        assert "blocks 0 and 1 at step 0 share " + share in text and "inside the other as placed" in text
+        assert "inf" not in text and "stiffness" not in text
+    # deep but not nested: the depth, as placed
+    e = _placed([(0.1, 0.05), (0.1, 0.09)], rotation)
+    assert e is not None and "blocks 0 and 1 are placed overlapping by 0.06 m" in str(e)
+    # a small overlap as placed is a contact like any other
+    assert _placed([(0.1, 0.05), (0.1, 0.1499)], rotation) is None
+
+
+def test_overlap_growing_in_a_run_names_the_stiffness():
+    """Past step 0 a contact deeper than half a block is a blow-up: the
+    message points at the stiffness or the time step."""
+    system = blocks.BlockSystem(gravity=(0, 0, 0))
+    m = system.add_material(normal_stiffness=1e6, shear_stiffness=1e6)
+    for z in (0.05, 0.15):
+        blocks.add_block(system, blocks.box(.1, .1, .1, centre=(0, 0, z)), m)
+    system.time_step = 0.2 * system.critical_time_step
+    # a tenth of the bounding radius per step, into a joint far too soft to stop it
+    system.set_velocity(1, (0.0, 0.0, -0.1 * 0.0866 / system.time_step))
+    with pytest.raises(blocks.BlockDivergenceError) as info:
+        system.step(10 ** 5)
+    print(info.value)
+    assert info.value.step > 0
+    assert "contact of blocks 0 and 1 at step" in str(info.value) and "stiffness is too low" in str(info.value)

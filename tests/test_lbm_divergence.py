@@ -2,11 +2,12 @@
 step and the cell where it happened; stable runs never raise."""
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
 
-from rockscour import DivergenceError, Fluid, _core
+from rockscour import DivergenceError, Fluid, MachWarning, _core
 
 MESSAGE = re.compile(r"fluid diverged at step (\d+) in cell \((\d+), (\d+), (\d+)\): "
                      r"density (\S+), speed (\S+) ")
@@ -61,8 +62,8 @@ def test_blow_up_is_caught_at_the_step_it_happens():
     nx, ny, nz = SHAPE
     assert 1 < step < 3000 and L.steps == step
     assert 0 <= i < nx and 0 <= j < ny and 0 <= k < nz
-    # the reported state is beyond the limits (density in (0, 1000), speed < 1)
-    assert not (0 < density < 1000 and speed < 1), message
+    # the reported state is beyond the limits (density in (0, 1000), Mach < stop_mach 0.5)
+    assert not (0 < density < 1000 and speed * math.sqrt(3) < 0.5), message
 
     # An identical lattice runs step - 1 steps without error and stays finite.
     again = unstable_lattice()
@@ -76,13 +77,13 @@ def test_blow_up_is_caught_at_the_step_it_happens():
     speed_now = np.sqrt((u_now ** 2).sum(axis=0))
     print("after step", step - 1, ": max speed", speed_now.max(), "density range",
           rho_now.min(), rho_now.max())
-    assert speed_now.max() < 1 and rho_now.min() > 0 and rho_now.max() < 1000
+    assert speed_now.max() * math.sqrt(3) < 0.5 and rho_now.min() > 0 and rho_now.max() < 1000
 
     # What step `step` sees, computed here from the saved populations: the
     # first cell (x fastest) beyond the limits is the one reported.
     rho_next, u_next = pre_collision_moments(f, SHAPE)
     speed_next = np.sqrt((u_next ** 2).sum(axis=0))
-    bad = ~((rho_next > 0) & (rho_next < 1000) & (speed_next ** 2 < 1))
+    bad = ~((rho_next > 0) & (rho_next < 1000) & (3 * speed_next ** 2 < 0.25))
     print("cells beyond the limits at step", step, ":", int(bad.sum()))
     assert bad.any()
     first = int(np.flatnonzero(bad.ravel())[0])
@@ -114,25 +115,100 @@ def test_checkpoint_restores_the_run_exactly():
     assert np.array_equal(restored.populations(), L.populations())
 
 
-def test_speed_limit_setting_is_used():
-    s = _core.FluidSettings()
-    s.shape = [5, 4, 3]
-    s.max_mach = 0.2
-    s.divergence_speed_max = 0.05
-    L = _core.FluidLattice(s)
-    L.initialise_uniform(1.0, (0.0, 0.06, 0.0))
-    with pytest.raises(DivergenceError) as info:
-        L.step(5)
+def test_stop_mach_setting_is_used():
+    """The driven box passes Mach 0.2 at a known step: with stop_mach = 0.2 the
+    run stops there, naming the limit; a larger stop_mach lets it run on."""
+    f = driven_box(stop_mach=0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MachWarning)
+        with pytest.raises(DivergenceError) as info:
+            f.run(10 ** 5)
+        print(info.value)
+        m = MESSAGE.match(str(info.value))
+        assert m and m.groups()[1:4] == ("0", "0", "0")
+        assert abs(int(m.group(1)) - first_step_past(0.2)) <= 1
+        assert float(m.group(6)) * math.sqrt(3) == pytest.approx(0.2, abs=2e-4)
+        assert "Mach < stop_mach = 0.2)" in str(info.value)
+        g = driven_box(stop_mach=0.25)
+        g.run(f.lattice.steps + 10)
+
+
+def driven_box(**kw):
+    """A periodic box of fluid accelerated along x by a body force: after step
+    s every cell moves at u = g s (lattice units), so it passes max_mach and
+    stop_mach at steps known in advance."""
+    return Fluid((8, 6, 4), dx=1.0, nu=1 / 6, dt=1.0, gravity=(1e-4, 0, 0), **kw)
+
+
+def first_step_past(mach, g=1e-4):
+    return math.floor(mach / math.sqrt(3) / g) + 1
+
+
+@pytest.mark.parametrize("collision", ["mrt", "bgk"])
+def test_running_mach_warns_once_then_stops(collision):
+    f = driven_box(collision=collision)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(DivergenceError) as info:
+            f.run(10 ** 6)
     print(info.value)
-    m = MESSAGE.match(str(info.value))
-    assert m.groups()[:4] == ("1", "0", "0", "0")  # first step, first cell
-    assert float(m.group(6)) == pytest.approx(0.06, rel=1e-5)
-    assert "speed < 0.05" in str(info.value)
-    # the same flow under the default limit runs on
-    s.divergence_speed_max = 1.0
-    L = _core.FluidLattice(s)
-    L.initialise_uniform(1.0, (0.0, 0.06, 0.0))
-    L.step(5)
+    machs = [w for w in caught if issubclass(w.category, MachWarning)]
+    assert len(machs) == 1, [str(w.message) for w in caught]  # once, not at every step
+    warning = str(machs[0].message)
+    print(warning)
+    m = re.match(r"fluid faster than max_mach = 0.1 at step (\d+) in cell \((\d+), (\d+), (\d+)\): "
+                 r"lattice Mach (\S+) ", warning)
+    assert m, warning
+    warned_at = int(m.group(1))
+    # the uniform flow passes Mach 0.1 at the step the analytic u = g s says, in every cell: cell (0, 0, 0)
+    assert abs(warned_at - first_step_past(0.1)) <= 1 and m.groups()[1:4] == ("0", "0", "0")
+    assert 0.1 < float(m.group(5)) < 0.1 + 2e-4 * math.sqrt(3)
+    # an identical run: below max_mach one step before, above at that step
+    again = driven_box(collision=collision)
+    again.run(warned_at - 1)
+    peak = lambda fl: np.sqrt((fl.lattice.velocity() ** 2).sum(axis=0)).max() * math.sqrt(3)
+    assert peak(again) <= 0.1
+    again.lattice.step(1)
+    assert peak(again) > 0.1
+    # the stop: DivergenceError at the step Mach passes stop_mach = 0.5, naming step and cell
+    stopped = info.value.step
+    assert abs(stopped - first_step_past(0.5)) <= 1 and info.value.cell == (0, 0, 0)
+    assert f.lattice.steps == stopped and "stop_mach = 0.5" in str(info.value)
+
+
+def test_mach_warning_returns_after_a_new_initial_state():
+    f = driven_box()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        f.run(first_step_past(0.1) + 20)
+        f.run(50)  # still fast: no second warning
+        assert len(caught) == 1
+        f.initialise()  # at rest again: a new run to watch
+        f.run(first_step_past(0.1) + 20)
+    assert [issubclass(w.category, MachWarning) for w in caught] == [True, True]
+
+
+def test_mach_warning_as_error_stops_the_run():
+    f = driven_box()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MachWarning)
+        with pytest.raises(MachWarning):
+            f.run(10 ** 5)
+    assert abs(f.lattice.steps - first_step_past(0.1)) <= 1  # stopped at the step that warned
+
+
+def test_coupled_run_warns_too():
+    """The coupling's advance steps the fluid itself: the guard holds there as well."""
+    f = Fluid((8, 6, 4), dx=1.0, nu=1 / 6, dt=1.0, gravity=(1e-3, 0, 0))  # a small fixed sphere cannot hold it
+    c = f.couple()
+    c.add_sphere(0.5)
+    c.set_states([(4.0, 3.0, 2.0)], [(1.0, 0.0, 0.0, 0.0)], [(0.0, 0.0, 0.0)], [(0.0, 0.0, 0.0)])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(DivergenceError, match="stop_mach = 0.5"):
+            c.advance(10 ** 4)
+    print([str(w.message) for w in caught])
+    assert len(caught) == 1 and issubclass(caught[0].category, MachWarning)
 
 
 def test_density_limit_setting_is_used():
@@ -150,7 +226,7 @@ def test_density_limit_setting_is_used():
     print(info.value)
     m = MESSAGE.match(str(info.value))
     assert m.groups()[:4] == ("1", "3", "1", "2")
-    assert "density < 1.5" in str(info.value)
+    assert "density < divergence_density_max = 1.5" in str(info.value)
     assert float(m.group(5)) == pytest.approx(8 / 27 * 3 + 19 / 27, rel=1e-5)
 
 

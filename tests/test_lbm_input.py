@@ -299,7 +299,24 @@ def test_grid_arrays_must_have_grid_shape():
     L = _core.FluidLattice(s)
     refused(lambda: L.initialise(np.ones((5, 4, 3)), np.zeros((3, 3, 4, 5))), "rho", "(3, 4, 5)")
     refused(lambda: L.set_solid(np.zeros((5, 4, 3))), "solid mask", "(3, 4, 5)")
-    refused(lambda: setattr(s, "divergence_speed_max", math.nan), "divergence_speed_max")
+
+@pytest.mark.parametrize("name, value, words", [
+    ("stop_mach", math.nan, ("stop_mach", "(max_mach = 0.1, 1]")),
+    ("stop_mach", 0.1, ("stop_mach = 0.1", "(max_mach = 0.1, 1]")),  # must exceed max_mach
+    ("stop_mach", 1.01, ("stop_mach = 1.01", "1]")),
+    ("divergence_density_max", 1.0, ("divergence_density_max = 1", "> 1")),
+    ("divergence_density_max", math.inf, ("divergence_density_max", "finite")),
+])
+def test_stop_limits_are_checked(name, value, words):
+    s = _core.FluidSettings()
+    s.shape = [3, 3, 3]
+    setattr(s, name, value)
+    refused(lambda: _core.FluidLattice(s), *words)
+
+
+def test_stop_mach_of_fluid_is_checked():
+    refused(lambda: Fluid((2, 2, 2), **GOOD, stop_mach="fast"), "stop_mach", "(max_mach, 1]")
+    refused(lambda: Fluid((2, 2, 2), **GOOD, max_mach=0.3, stop_mach=0.3), "stop_mach = 0.3", "max_mach = 0.3")
 
 
 def test_solid_mask_after_initialise_equals_mask_before():

@@ -1,6 +1,7 @@
 """WALE subgrid model (Nicoud & Ducros 1999) inside the lattice:
 nu_t = (Cw D)^2 (Sd:Sd)^(3/2) / ((S:S)^(5/2) + (Sd:Sd)^(5/4)), D = 1."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -165,3 +166,54 @@ def test_les_switch(make_lattice):
         f.eddy_viscosity()
     g = Fluid((4, 4, 4), dx=1e-3, dt=1e-3, les=True)
     assert g.lattice.variant.les is True and g.eddy_viscosity().shape == (4, 4, 4)
+
+
+@pytest.mark.parametrize("collision", ["mrt", "bgk"])
+def test_les_restart_is_bitwise_with_its_velocity(collision):
+    """Run 30 steps, or run 20, save populations (zero-centred) and the LES
+    velocity, restore into a new lattice and run 10: the same bits. Walls,
+    gravity and a random start exercise every LES path (line and cell)."""
+    shape = (24, 10, 9)
+    faces = {"z-": "no_slip", "z+": ("moving_wall", (0.03, 0.0, 0.0))}
+
+    def lattice():
+        L = _core.FluidLattice(_make_settings(shape, tau=0.5002, collision=collision, les=True,
+                                              gravity=(1e-6, 0.0, -2e-6), faces=faces))
+        rng = np.random.default_rng(11)
+        nx, ny, nz = shape
+        L.initialise(np.ones((nz, ny, nx)), 0.03 * rng.uniform(-1, 1, (3, nz, ny, nx)))
+        return L
+
+    whole = lattice()
+    whole.step(20)
+    saved = whole.populations(zero_centred=True), whole.les_velocity()
+    whole.step(10)
+    restored = lattice()
+    restored.set_populations(saved[0], 20, zero_centred=True, les_velocity=saved[1])
+    restored.step(10)
+    assert restored.steps == 30
+    assert np.array_equal(restored.populations(zero_centred=True), whole.populations(zero_centred=True))
+    assert np.array_equal(restored.eddy_viscosity(), whole.eddy_viscosity())
+    # without the LES velocity the restart recomputes it: equal to round-off only
+    approximate = lattice()
+    approximate.set_populations(saved[0], 20, zero_centred=True)
+    approximate.step(10)
+    gap = np.abs(approximate.populations() - whole.populations()).max()
+    print(collision, "restart without les_velocity: largest population difference", gap)
+    assert gap < 1e-12
+
+
+def test_les_velocity_is_checked():
+    L = _core.FluidLattice(_make_settings((4, 3, 2), les=True))
+    f = L.populations(zero_centred=True)
+    for bad, words in ((np.zeros((3, 2, 3, 5)), "les_velocity must have shape (3, 2, 3, 4)"),
+                       (np.full((3, 2, 3, 4), np.nan), "les_velocity must be finite")):
+        with pytest.raises(ValueError, match=re.escape(words)):
+            L.set_populations(f, 0, True, les_velocity=bad)
+    plain = _core.FluidLattice(_make_settings((4, 3, 2)))
+    with pytest.raises(ValueError, match="no LES"):
+        plain.set_populations(f, 0, True, les_velocity=np.zeros((3, 2, 3, 4)))
+    with pytest.raises(RuntimeError, match="only with les=True"):
+        plain.les_velocity()
+    with pytest.raises(ValueError, match="steps = -1"):
+        L.set_populations(f, -1)

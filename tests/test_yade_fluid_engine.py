@@ -222,3 +222,31 @@ report(iter=O.iter, steps=water.fluid.lattice.steps)
     assert r["iter"] == step - 1                          # the run at O.iter n catches up to n + 1 fluid dt
     assert f"FluidEngine 'water' at O.iter = {r['iter']}" in message
     assert f"fluid diverged at step {step} in cell ({i}, {j}, {k})" in message
+
+
+def test_state_put_in_from_outside_runs_on_from_o_time(tmp_path):
+    """A state restored with set_populations(steps=N), or a new initial state,
+    is at a fluid step unrelated to O.time: the engine runs it on from O.time
+    (it used to wait until O.time reached N fluidDt, the fluid frozen). An
+    engine first run at O.time > 0 starts there too, without racing to it."""
+    r = run_yade(CHANNEL + """
+O.engines = [FluidEngine(label='water', fluidDt=FLUID_DT, **CHANNEL)]
+O.dt = FLUID_DT
+O.run(5, True)
+saved = water.fluid.lattice.populations(zero_centred=True)
+water.fluid.lattice.set_populations(saved, 1000, zero_centred=True)  # "step 1000" of an earlier run
+O.run(5, True)
+report(afterRestore=water.fluid.lattice.steps, lagRestore=(O.time - water.fluidTime) / FLUID_DT)
+water.fluid.initialise()  # back to rest at step 0
+O.run(3, True)
+report(afterInitialise=water.fluid.lattice.steps, lagInitialise=(O.time - water.fluidTime) / FLUID_DT)
+late = FluidEngine(label='late', fluidDt=FLUID_DT, **CHANNEL)
+O.engines = O.engines + [late]
+O.run(4, True)
+report(lateSteps=late.fluid.lattice.steps, waterSteps=water.fluid.lattice.steps,
+       lagLate=(O.time - late.fluidTime) / FLUID_DT)
+""", tmp_path)
+    print(r)
+    assert r["afterRestore"] == 1005 and abs(r["lagRestore"]) < 1e-9
+    assert r["afterInitialise"] == 3 and abs(r["lagInitialise"]) < 1e-9
+    assert r["lateSteps"] == 4 and r["waterSteps"] == 7 and abs(r["lagLate"]) < 1e-9

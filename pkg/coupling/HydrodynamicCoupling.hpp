@@ -50,6 +50,7 @@ class HydrodynamicCoupling {
   const std::vector<Eigen::Vector3d>& torques() const { return torques_; }  // about the centre [N m]
 
   const SolidCoverage& coverage() const { return coverage_; }
+  lbm::FluidLattice& fluid() { return fluid_; }
   // Fastest body surface point of the last states, lattice units (|v| + |w| R).
   double fastestSurfaceSpeed() const { return fastest_; }
 

@@ -13,8 +13,6 @@
 
 namespace rockscour::dem {
 
-// Planes per block the contact kernels accept (fixed-size scratch buffers).
-inline constexpr int kMaxPlanesPerBlock = 64;
 static_assert(2 * kMaxPlanesPerBlock <= kMaxOverlapPlanes, "a pair's planes must fit the overlap LP");
 
 struct BlockShape {

@@ -476,19 +476,38 @@ void BlockSystem::checkFinite() const {
                                       fmt(radius) + " m: reduce the time step",
                                   iteration_, b);
   }
+  checkOverlaps();
+}
+
+void BlockSystem::checkOverlaps() const {
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const PairOutput& out = pairOut_[p];
     if (!out.active) continue;
     const auto [a, b] = pairs_[p];
     const double size = std::min(fixed_[a] ? 1e300 : shapes_[shapeIndex_[a]].boundingRadius,
                                  fixed_[b] ? 1e300 : shapes_[shapeIndex_[b]].boundingRadius);
-    if (!(out.geometry.depth < 0.5 * size))
-      throw BlockSystemDivergence(
-          "contact of blocks " + std::to_string(a) + " and " + std::to_string(b) + " at step " +
-              std::to_string(iteration_) + " overlaps " + fmt(out.geometry.depth) +
-              " m, more than half the block's bounding radius " + fmt(size) +
-              " m: the stiffness is too low for the load, or the time step too large",
-          iteration_, fixed_[a] ? b : a);
+    if (out.geometry.depth < 0.5 * size) continue;
+    const std::string pair = "blocks " + std::to_string(a) + " and " + std::to_string(b);
+    const int culprit = fixed_[a] ? b : a;
+    // One block (nearly) inside the other - identical poses, or a block placed
+    // in another - leaves no direction to push them apart along.
+    const double smaller = std::min(shapes_[shapeIndex_[a]].volume, shapes_[shapeIndex_[b]].volume);
+    if (!std::isfinite(out.geometry.depth) || out.volume > 0.99 * smaller)
+      throw BlockSystemDivergence(pair + " at step " + std::to_string(iteration_) + " share " +
+                                      fmt(100 * out.volume / smaller) + " % of the smaller block's volume (" +
+                                      fmt(out.volume) + " m^3): one lies inside the other" +
+                                      (iteration_ == 0 ? " as placed (two blocks at one pose?); move them apart" : ""),
+                                  iteration_, culprit);
+    if (iteration_ == 0)
+      throw BlockSystemDivergence(pair + " are placed overlapping by " + fmt(out.geometry.depth) +
+                                      " m, more than half the block's bounding radius " + fmt(size) +
+                                      " m: move them apart before the run",
+                                  iteration_, culprit);
+    throw BlockSystemDivergence(
+        "contact of " + pair + " at step " + std::to_string(iteration_) + " overlaps " + fmt(out.geometry.depth) +
+            " m, more than half the block's bounding radius " + fmt(size) +
+            " m: the stiffness is too low for the load, or the time step too large",
+        iteration_, culprit);
   }
 }
 
@@ -497,7 +516,10 @@ void BlockSystem::step(int steps) {
   requireTimeStep();
   const double dt = settings_.timeStep;
   for (int s = 0; s < steps; ++s) {
-    if (!forcesCurrent_) computeForces(0);
+    if (!forcesCurrent_) {
+      computeForces(0);
+      if (iteration_ == 0) checkOverlaps();  // the placement, before it moves
+    }
     kick(0.5 * dt, false);
     drift(dt);
     ++iteration_;

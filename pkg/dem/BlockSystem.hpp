@@ -156,6 +156,9 @@ class BlockSystem {
   void updatePairs();
   void detectAndLaw(std::size_t pair, double elapsed);
   void checkFinite() const;
+  // A contact deeper than half the smaller block: refused, naming the pair
+  // (placed inside each other at step 0, or a blow-up later).
+  void checkOverlaps() const;
   // The planes of `block` in a frame whose origin is `origin` (world axes);
   // the offsets go to `offsets`, the normals are the world normals.
   PlaneSpan planesAround(int block, const Eigen::Vector3d& origin, std::vector<double>& offsets) const;

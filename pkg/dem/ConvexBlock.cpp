@@ -4,7 +4,13 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
+
+extern "C" {
+#include <libqhull_r/qhull_ra.h>
+}
 
 namespace rockscour::dem {
 
@@ -70,6 +76,13 @@ ConvexBlock ConvexBlock::build(const std::vector<Eigen::Vector3d>& normals, cons
            std::to_string(distances.size()) + " distances");
   if (normals.size() < 4) refuse("a closed block needs at least 4 face planes, got " +
                                  std::to_string(normals.size()));
+  // Refused before the corner search (cubic in the planes): a block keeps at most
+  // kMaxPlanesPerBlock; redundant ones to drop may come on top, up to 4 times that.
+  const std::size_t mostPlanes = std::size_t(dropRedundant ? 4 : 1) * kMaxPlanesPerBlock;
+  if (normals.size() > mostPlanes)
+    refuse(std::to_string(normals.size()) + " face planes given; a block may have at most " +
+           std::to_string(kMaxPlanesPerBlock) + " (the contact kernels' limit)" +
+           (dropRedundant ? ", and at most " + std::to_string(mostPlanes) + " may be given with drop_redundant" : ""));
   ConvexBlock b;
   double scale = 0;
   for (std::size_t i = 0; i < normals.size(); ++i) {
@@ -142,6 +155,9 @@ ConvexBlock ConvexBlock::build(const std::vector<Eigen::Vector3d>& normals, cons
       b.distances_.erase(b.distances_.begin() + *it);
     }
   }
+  if (int(b.normals_.size()) > kMaxPlanesPerBlock)
+    refuse("the block has " + std::to_string(b.normals_.size()) + " faces; a block may have at most " +
+           std::to_string(kMaxPlanesPerBlock) + " (the contact kernels' limit)");
   b.buildFaces(10 * tol);
   b.computeMassProperties();
   if (!(b.volume_ > 1e-12 * std::pow(scale, 3)))
@@ -222,6 +238,55 @@ std::vector<double> ConvexBlock::distancesFromCentroid() const {
   return d;
 }
 
+namespace {
+
+// Face planes n . x = d (unit outward n) of the convex hull of the points
+// (already about their mean), from Qhull (Barber et al. 1996, O(n log n));
+// facets Qhull leaves within `tolerance` of one plane are merged into it.
+// Refuses a flat point set, naming Qhull's finding.
+void hullPlanes(const std::vector<Eigen::Vector3d>& points, double tolerance, std::vector<Eigen::Vector3d>& normals,
+                std::vector<double>& distances) {
+  std::vector<coordT> coordinates;
+  coordinates.reserve(3 * points.size());
+  for (const auto& p : points) coordinates.insert(coordinates.end(), {p.x(), p.y(), p.z()});
+  char* errorText = nullptr;
+  std::size_t errorSize = 0;
+  FILE* errors = open_memstream(&errorText, &errorSize);  // Qhull's message, for ours
+  qhT qhull;
+  qhT* qh = &qhull;
+  qh_zero(qh, errors);
+  // "Qt" is not given: Qhull merges coplanar facets into one (its default C-0).
+  char options[] = "qhull";
+  const int failed = qh_new_qhull(qh, 3, int(points.size()), coordinates.data(), False, options, nullptr, errors);
+  if (!failed) {
+    facetT* facet;
+    FORALLfacets {
+      const Eigen::Vector3d n(facet->normal[0], facet->normal[1], facet->normal[2]);
+      const double d = -facet->offset;
+      bool known = false;
+      for (std::size_t p = 0; p < normals.size() && !known; ++p)
+        known = normals[p].dot(n) > 1 - 1e-12 && std::abs(distances[p] - d) <= tolerance;
+      if (!known) {
+        normals.push_back(n);
+        distances.push_back(d);
+      }
+    }
+  }
+  qh_freeqhull(qh, !qh_ALL);
+  int longFree = 0, totalFree = 0;
+  qh_memfreeshort(qh, &longFree, &totalFree);
+  std::fclose(errors);
+  std::string message(errorText ? errorText : "");
+  std::free(errorText);
+  if (failed) {
+    const std::size_t firstLine = message.find('\n');
+    refuse("the vertices span no volume (coplanar, collinear or too close together); Qhull: " +
+           message.substr(0, firstLine));
+  }
+}
+
+}  // namespace
+
 ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertices) {
   const int n = int(vertices.size());
   if (n < 4) refuse("a block needs at least 4 vertices, got " + std::to_string(n));
@@ -236,46 +301,52 @@ ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertic
   const double roundOff = roundOffOf(far);
   std::vector<Eigen::Vector3d> points(vertices);
   for (auto& p : points) p -= mean;
-  double scale = 0;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) {
-      scale = std::max(scale, (points[i] - points[j]).norm());
-      if ((points[i] - points[j]).norm() == 0)
-        refuse("vertices " + std::to_string(j) + " and " + std::to_string(i) + " coincide");
-    }
-  }
+  // Coincident vertices, by sorting (n log n): each equal pair is adjacent.
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  const auto lexicographic = [&](int a, int b) {
+    return std::lexicographical_compare(points[a].data(), points[a].data() + 3, points[b].data(), points[b].data() + 3);
+  };
+  std::sort(order.begin(), order.end(), lexicographic);
+  for (int i = 1; i < n; ++i)
+    if (points[order[i]] == points[order[i - 1]])
+      refuse("vertices " + std::to_string(std::min(order[i - 1], order[i])) + " and " +
+             std::to_string(std::max(order[i - 1], order[i])) + " coincide");
+  double scale = 0;  // about the diameter (within a factor 2): tolerances only
+  for (const auto& p : points) scale = std::max(scale, 2 * p.norm());
   const double tol = std::max(1e-9 * scale, roundOff);
-  // Hull planes: through three vertices with every vertex on one side.
   std::vector<Eigen::Vector3d> normals;
   std::vector<double> distances;
-  for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j)
-      for (int k = j + 1; k < n; ++k) {
-        Eigen::Vector3d nrm = (points[j] - points[i]).cross(points[k] - points[i]);
-        if (nrm.norm() <= 1e-12 * scale * scale) continue;
-        nrm.normalize();
-        double lo = 0, hi = 0;
-        for (const auto& p : points) {
-          const double s = nrm.dot(p - points[i]);
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
-        }
-        if (hi > tol && lo < -tol) continue;  // vertices on both sides: not a hull plane
-        if (hi > tol) nrm = -nrm;
-        const double d = nrm.dot(points[i]);
-        bool known = false;
-        for (std::size_t p = 0; p < normals.size() && !known; ++p)
-          known = normals[p].dot(nrm) > 1 - 1e-12 && std::abs(distances[p] - d) <= tol;
-        if (!known) {
-          normals.push_back(nrm);
-          distances.push_back(d);
-        }
-      }
-  if (normals.size() < 4) refuse("the vertices are coplanar: the block has zero volume");
+  hullPlanes(points, tol, normals, distances);
+  if (int(normals.size()) > kMaxPlanesPerBlock)
+    refuse("the convex hull of the " + std::to_string(n) + " vertices has " + std::to_string(normals.size()) +
+           " faces; a block may have at most " + std::to_string(kMaxPlanesPerBlock) +
+           " (the contact kernels' limit): use fewer vertices or merge nearly coplanar faces");
+  // Qhull hulls a sliver of round-off thickness too: its width across each face.
+  double thinnest = std::numeric_limits<double>::infinity();
+  for (std::size_t f = 0; f < normals.size(); ++f) {
+    double lowest = distances[f];
+    for (const auto& p : points) lowest = std::min(lowest, normals[f].dot(p));
+    thinnest = std::min(thinnest, distances[f] - lowest);
+  }
+  if (!(thinnest > 1e3 * tol)) {
+    std::ostringstream m;
+    m << "the vertices span no volume: the hull is " << thinnest << " m thin across a face, for a block "
+      << scale << " m across (coplanar vertices)";
+    refuse(m.str());
+  }
   ConvexBlock b = build(normals, distances, false, roundOff);
+  // Every vertex must be a corner: matched against the corners in sorted order.
+  std::vector<Eigen::Vector3d> corners = b.vertices_;
+  std::sort(corners.begin(), corners.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& c) {
+    return a.x() < c.x();
+  });
   for (int i = 0; i < n; ++i) {
+    const double x = points[i].x();
+    auto it = std::lower_bound(corners.begin(), corners.end(), x - 10 * tol,
+                               [](const Eigen::Vector3d& c, double value) { return c.x() < value; });
     bool corner = false;
-    for (const auto& v : b.vertices_) corner = corner || (v - points[i]).norm() <= 10 * tol;
+    for (; it != corners.end() && it->x() <= x + 10 * tol && !corner; ++it) corner = (*it - points[i]).norm() <= 10 * tol;
     if (!corner)
       refuse("vertex " + std::to_string(i) + " " + vec(vertices[i]) +
              " is not a corner of the convex hull: the block is not convex (or the vertex is "

@@ -12,6 +12,10 @@
 
 namespace rockscour::dem {
 
+// Planes per block the contact kernels accept (fixed-size scratch buffers);
+// blocks with more faces are refused when built.
+inline constexpr int kMaxPlanesPerBlock = 64;
+
 struct BlockGeometryError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };

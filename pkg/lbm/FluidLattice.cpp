@@ -39,6 +39,8 @@ FluidLattice::FluidLattice(const FluidSettings& settings) : settings_(settings) 
   solidHost_.assign(n, 0);
   firstDiverged_ = CellIndexFlag("first_diverged");
   Kokkos::deep_copy(firstDiverged_, noCell);
+  firstFast_ = CellIndexFlag("first_fast");
+  Kokkos::deep_copy(firstFast_, noCell);
   classifyCells();
   variant_ = sceneVariant();
   if (settings_.les) allocateVelocityFields();
@@ -77,6 +79,14 @@ void FluidLattice::validate() const {
   require(std::isfinite(s.maxMach) && s.maxMach > 0 && s.maxMach <= 0.4,
           "max_mach must lie in (0, 0.4]: beyond it the weakly compressible "
           "lattice Boltzmann equation no longer models incompressible flow");
+  {
+    std::ostringstream stop, density;
+    stop << "stop_mach = " << s.stopMach << " must lie in (max_mach = " << s.maxMach
+         << ", 1]: the run stops when a cell's lattice Mach number passes it";
+    require(std::isfinite(s.stopMach) && s.stopMach > s.maxMach && s.stopMach <= 1, stop.str());
+    density << "divergence_density_max = " << s.densityMax << " must be finite and > 1";
+    require(std::isfinite(s.densityMax) && s.densityMax > 1, density.str());
+  }
   for (int a = 0; a < 3; ++a) {
     const bool lo = s.box.face[2 * a].type == FaceType::Periodic;
     const bool hi = s.box.face[2 * a + 1].type == FaceType::Periodic;
@@ -271,6 +281,9 @@ void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Re
     Kokkos::deep_copy(eddyViscosity_, Real(0));
   }
   Kokkos::deep_copy(firstDiverged_, noCell);
+  Kokkos::deep_copy(firstFast_, noCell);
+  machWarned_ = false;  // a new initial state: a new run to watch
+  machWarning_.clear();
   steps_ = 0;
 }
 
@@ -279,36 +292,66 @@ void FluidLattice::step(long long n) {
     if (settings_.collision == CollisionModel::MRT) launchSelected<MrtSuga<Real>>();
     else launchSelected<BgkCollision<Real>>();
     ++steps_;
-    checkDivergence();
+    checkAlarms();
   }
 }
 
-void FluidLattice::checkDivergence() {
-  long long bad = noCell;
-  Kokkos::deep_copy(bad, firstDiverged_);
-  if (bad == noCell) return;
+std::string FluidLattice::takeMachWarning() {
+  std::string w;
+  w.swap(machWarning_);
+  return w;
+}
+
+std::array<int, 3> FluidLattice::cellCoordinates(long long cell) const {
   const LatticeShape& sh = settings_.shape;
-  const std::array<int, 3> ijk{int(bad % sh.nx), int((bad / sh.nx) % sh.ny),
-                               int(bad / ((long long)sh.nx * sh.ny))};
-  // The kernel flags the cell while pulling populations of the step that
-  // just ran; the stored state is that step's result.
-  auto fHost = toHost(fSrc_);
-  double rho = 1, j[3] = {0, 0, 0};  // zero-centred storage
+  return {int(cell % sh.nx), int((cell / sh.nx) % sh.ny), int(cell / ((long long)sh.nx * sh.ny))};
+}
+
+void FluidLattice::cellState(long long cell, double& rho, double& speed) const {
+  // The kernel flags a cell while pulling populations of the step that just
+  // ran; the stored state is that step's result (collisions keep rho and j,
+  // forcing shifts j by the step's force: j/rho - g/2 is the velocity it saw).
+  auto fCell = Kokkos::subview(fSrc_, Kokkos::ALL, cell);
+  auto fHost = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fCell);
+  rho = 1;  // zero-centred storage
+  double j[3] = {0, 0, 0};
   for (int q = 0; q < d3q27::Q; ++q) {
-    rho += fHost(q, bad);
-    for (int a = 0; a < 3; ++a) j[a] += d3q27::c(q, a) * fHost(q, bad);
+    rho += fHost(q);
+    for (int a = 0; a < 3; ++a) j[a] += d3q27::c(q, a) * fHost(q);
   }
-  double u2 = 0;  // velocity as velocity() reports it: j/rho - g/2
+  double u2 = 0;
   for (int a = 0; a < 3; ++a) {
     const double ua = j[a] / rho - 0.5 * settings_.gravity[a];
     u2 += ua * ua;
   }
-  const double speed = std::sqrt(u2);
+  speed = std::sqrt(u2);
+}
+
+void FluidLattice::checkAlarms() {
+  long long bad = noCell, fast = noCell;
+  Kokkos::deep_copy(bad, firstDiverged_);
+  if (!machWarned_) Kokkos::deep_copy(fast, firstFast_);
+  if (fast != noCell) {
+    machWarned_ = true;
+    double rho, speed;
+    cellState(fast, rho, speed);
+    const auto ijk = cellCoordinates(fast);
+    std::ostringstream msg;
+    msg << "fluid faster than max_mach = " << settings_.maxMach << " at step " << steps_ << " in cell ("
+        << ijk[0] << ", " << ijk[1] << ", " << ijk[2] << "): lattice Mach " << std::sqrt(3.0) * speed
+        << " (compressibility error grows as Ma^2; warned once). The run stops past stop_mach = "
+        << settings_.stopMach << ". Lower the velocity or time step (u_lattice, dt).";
+    machWarning_ = msg.str();
+  }
+  if (bad == noCell) return;
+  const auto ijk = cellCoordinates(bad);
+  double rho, speed;
+  cellState(bad, rho, speed);
   std::ostringstream msg;
   msg << "fluid diverged at step " << steps_ << " in cell (" << ijk[0] << ", " << ijk[1] << ", "
-      << ijk[2] << "): density " << rho << ", speed " << speed
-      << " (lattice units; limits: 0 < density < " << settings_.limits.rhoMax
-      << ", speed < " << std::sqrt(double(settings_.limits.speed2Max))
+      << ijk[2] << "): density " << rho << ", speed " << speed << " = lattice Mach " << std::sqrt(3.0) * speed
+      << " (lattice units; limits: 0 < density < divergence_density_max = " << settings_.densityMax
+      << ", Mach < stop_mach = " << settings_.stopMach
       << "). Lower the velocity or time step, raise tau (viscosity), or enable LES.";
   throw DivergenceError(msg.str(), steps_, ijk);
 }
@@ -344,10 +387,23 @@ std::vector<Real> FluidLattice::populations(bool zeroCentred) const {
   return f;
 }
 
-void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount,
-                                  bool zeroCentred) {
+std::vector<Real> FluidLattice::lesVelocity() const {
+  if (!velocityOld_.extent(0)) return {};
+  auto h = toHost(velocityOld_);
+  return std::vector<Real>(h.data(), h.data() + h.size());
+}
+
+void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount, bool zeroCentred,
+                                  const std::vector<Real>* lesVelocity) {
   require(f.size() == fSrc_.size(), "populations must have 27 values per cell");
   for (Real v : f) require(std::isfinite(double(v)), "populations must be finite");
+  if (lesVelocity) {
+    require(velocityOld_.extent(0) > 0, "les_velocity is given but the fluid has no LES (les=False)");
+    require(lesVelocity->size() == velocityOld_.size(),
+            "les_velocity must have 3 values per cell (" + std::to_string(velocityOld_.size()) + "), got " +
+                std::to_string(lesVelocity->size()));
+    for (Real v : *lesVelocity) require(std::isfinite(double(v)), "les_velocity must be finite");
+  }
   auto host = Kokkos::create_mirror_view(fSrc_);
   const long long n = shape().cells();
   for (int q = 0; q < d3q27::Q; ++q)
@@ -356,8 +412,12 @@ void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCoun
   Kokkos::deep_copy(fSrc_, host);
   Kokkos::deep_copy(fDst_, fSrc_);
   if (velocityOld_.extent(0)) {
+    // The WALE gradient of the next step reads the velocity the last step
+    // stored: given, the restart is bitwise; else it is recomputed from the
+    // populations, equal to round-off.
     std::vector<Real> rho, u;
-    macroscopic(rho, u);
+    if (lesVelocity) u = *lesVelocity;
+    else macroscopic(rho, u);
     auto uh = Kokkos::create_mirror_view(velocityOld_);
     const long long n = shape().cells();
     for (int a = 0; a < 3; ++a)
@@ -366,6 +426,7 @@ void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCoun
     Kokkos::deep_copy(velocityNew_, uh);
   }
   Kokkos::deep_copy(firstDiverged_, noCell);
+  Kokkos::deep_copy(firstFast_, noCell);
   steps_ = stepCount;
 }
 

@@ -29,8 +29,9 @@ struct FluidSettings {
   std::array<double, 3> gravity{0, 0, 0};  // body acceleration [lattice]
   BoxBoundaries<Real> box;              // face rules, default all periodic
   MrtSuga<Real>::Rates mrtRates;        // Suga et al. 2015 defaults
-  DivergenceLimits<Real> limits;
-  double maxMach = 0.1;  // largest wall/inflow/initial Mach number |u| sqrt(3) accepted [-]
+  double maxMach = 0.1;  // largest wall/inflow/initial Mach number |u| sqrt(3) accepted, warned past in a run [-]
+  double stopMach = 0.5;  // lattice Mach number that stops a run (DivergenceError) [-]
+  double densityMax = 1e3;  // density [lattice] that stops a run (DivergenceError) [-]
   SolidWeighting solidWeighting = SolidWeighting::Holdych;  // moving solids' B(eps, tau)
 };
 
@@ -66,7 +67,11 @@ class FluidLattice {
   void setFace(int face, const FaceRule<Real>& rule);
 
   // Advance n steps; throws DivergenceError naming the step and cell.
+  // The first step in which a cell's Mach number passes max_mach leaves a
+  // warning (once per initial state), taken by takeMachWarning().
   void step(long long n = 1);
+  // The pending running-Mach warning (step, cell, Mach), or "" ; cleared.
+  std::string takeMachWarning();
 
   // Density (cells) and velocity (3 x cells) at the current time, on the host.
   void macroscopic(std::vector<Real>& rho, std::vector<Real>& velocity) const;
@@ -74,7 +79,11 @@ class FluidLattice {
   // Post-collision populations (27 x cells): f, or with zeroCentred the
   // stored g = f - w, which round-trips bit-exactly (checkpoints).
   std::vector<Real> populations(bool zeroCentred = false) const;
-  void setPopulations(const std::vector<Real>& f, long long stepCount, bool zeroCentred = false);
+  // With LES, the velocity (3 x cells) the next step's WALE gradient reads;
+  // empty without LES. A bitwise restart with LES needs it besides the populations.
+  std::vector<Real> lesVelocity() const;
+  void setPopulations(const std::vector<Real>& f, long long stepCount, bool zeroCentred = false,
+                      const std::vector<Real>* lesVelocity = nullptr);
   std::vector<std::uint8_t> cellKinds() const;
   double totalMass() const;
 
@@ -119,7 +128,11 @@ class FluidLattice {
   template <class Kernel>
   void configureFluidKernel(Kernel& k) const;
   void allocateVelocityFields();
-  void checkDivergence();
+  void checkAlarms();
+  // Density and speed [lattice] of one cell's stored state, the velocity as
+  // velocity() reports it.
+  void cellState(long long cell, double& rho, double& speed) const;
+  std::array<int, 3> cellCoordinates(long long cell) const;
 
   FluidSettings settings_;
   PopulationView<Real> fSrc_, fDst_;
@@ -129,6 +142,9 @@ class FluidLattice {
   VectorFieldView<Real> velocityOld_, velocityNew_;
   ScalarFieldView<Real> eddyViscosity_;
   CellIndexFlag firstDiverged_;
+  CellIndexFlag firstFast_;     // first cell past max_mach in the last step
+  bool machWarned_ = false;     // warned since the initial state
+  std::string machWarning_;     // pending, see takeMachWarning
   SolidCoverageViews<Real> coverage_;  // read-only views of the five below
   Kokkos::View<int*, MemSpace> lineStartView_;
   Kokkos::View<long long*, MemSpace> coveredCellsView_;

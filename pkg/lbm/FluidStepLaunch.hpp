@@ -41,8 +41,13 @@ void FluidLattice::configureFluidKernel(Kernel& k) const {
   k.omegaShear = Real(1.0 / settings_.tau);
   k.nuMolecular = Real((settings_.tau - 0.5) / 3.0);
   if constexpr (std::is_same_v<typename Kernel::CollisionType, MrtSuga<Real>>) k.rates = settings_.mrtRates;
-  k.limits = settings_.limits;
+  k.limits.rhoMax = Real(settings_.densityMax);
+  k.limits.speed2Max = Real(settings_.stopMach * settings_.stopMach / 3.0);
   k.firstDiverged = firstDiverged_;
+  // Once warned, cells are flagged fast only past the stop (the line path would
+  // otherwise redo every fast line).
+  k.speed2Warn = machWarned_ ? k.limits.speed2Max : Real(settings_.maxMach * settings_.maxMach / 3.0);
+  k.firstFast = firstFast_;
   if (Kernel::hasLES) {
     k.les.velocityOld = velocityOld_;
     k.les.velocityNew = velocityNew_;

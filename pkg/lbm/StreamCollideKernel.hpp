@@ -16,14 +16,18 @@
 
 namespace rockscour::lbm {
 
-// Limits beyond which a cell is declared diverged: density must stay positive
-// and finite, and the speed below the lattice speed 1 (far past any valid
-// low-Mach state; NaN fails every comparison and is caught too).
+// Limits beyond which a cell is declared diverged and the run stopped:
+// density must stay positive and finite, and the lattice Mach number
+// |u| sqrt(3) below stop_mach (default 0.5, where the compressibility error,
+// of order Ma^2, is 25 %; NaN fails every comparison and is caught too).
 template <class Real>
 struct DivergenceLimits {
   Real rhoMax = Real(1e3);
-  Real speed2Max = Real(1);
+  Real speed2Max = Real(0.25 / 3.0);  // (stop_mach / sqrt 3)^2
 };
+
+// What collide() found in a cell (or in any cell of a Pack), as bits.
+enum CellAlarm : unsigned { CellCalm = 0u, CellDiverged = 1u, CellFast = 2u };
 
 template <class Real>
 struct EddyViscosityFields {
@@ -52,6 +56,10 @@ struct StreamCollideKernel {
   EddyViscosityFields<Real> les;
   DivergenceLimits<Real> limits;
   CellIndexFlag firstDiverged;
+  // Speed^2 past which a cell is flagged in firstFast (the running Mach
+  // warning: (max_mach / sqrt 3)^2; once warned, limits.speed2Max).
+  Real speed2Warn = Real(0.01 / 3.0);
+  CellIndexFlag firstFast;
   // Per x-line (index y + ny z): 1 if cells 1..nx-2 are all FluidInterior, so
   // the line takes the vectorised periodic path. Read only when Walls.
   Kokkos::View<const std::uint8_t*, MemSpace> lineInterior;
@@ -70,7 +78,7 @@ struct StreamCollideKernel {
 
   // Collision of gathered (zero-centred) populations f into fOut; u and nuT
   // are the velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
-  // line). Returns true if some cell's state has diverged.
+  // line). Returns the CellAlarm bits of the state met (diverged, faster than the warning).
   // Moments of gathered populations: drho = rho - 1, momentum j = sum c f and
   // the velocity u = j / rho (+ g / 2 with Guo forcing, the half-step force).
   template <class T>
@@ -89,7 +97,7 @@ struct StreamCollideKernel {
   }
 
   template <class T>
-  KOKKOS_FORCEINLINE_FUNCTION bool collide(const T f[d3q27::Q], const T grad[3][3],
+  KOKKOS_FORCEINLINE_FUNCTION unsigned collide(const T f[d3q27::Q], const T grad[3][3],
                                            T fOut[d3q27::Q], T u[3], T& nuT) const {
     T drho, j[3];
     moments(f, drho, j, u);
@@ -97,8 +105,13 @@ struct StreamCollideKernel {
     const Real* g = pull.gravity;
     const T ux = u[0], uy = u[1], uz = u[2];
     const T u2 = ux * ux + uy * uy + uz * uz;
-    const bool diverged = anyOutside(rho, Real(0), limits.rhoMax) |
-                          anyOutside(u2, Real(-1), limits.speed2Max);
+    // Two range checks per cell, as without the warning: speed2Warn <= speed2Max,
+    // so the stop limit is looked at only past the warning's.
+    const bool fast = anyOutside(u2, Real(-1), speed2Warn), badDensity = anyOutside(rho, Real(0), limits.rhoMax);
+    unsigned alarm = CellCalm;
+    if (fast | badDensity)
+      alarm = (fast ? CellFast : CellCalm) |
+              ((badDensity || anyOutside(u2, Real(-1), limits.speed2Max)) ? CellDiverged : CellCalm);
 
     T omega(omegaShear);
     nuT = T(Real(0));
@@ -130,7 +143,7 @@ struct StreamCollideKernel {
       fOut[q] = equilibriumDeviation(q, drho, rho, cu, u2) + h[q];
       if (Forcing) fOut[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
     }
-    return diverged;
+    return alarm;
   }
 
   // Any cell, any boundary: the general path.
@@ -140,11 +153,12 @@ struct StreamCollideKernel {
     Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
     pull.gather(x, y, z, cell, f);
     if (LES) velocityGradient(x, y, z, grad);
-    const bool diverged = collide(f, grad, fOut, u, nuT);
+    const unsigned alarm = collide(f, grad, fOut, u, nuT);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
     if (LES) storeVelocity(cell, u, nuT);
-    if (diverged) Kokkos::atomic_fetch_min(&firstDiverged(), cell);
+    if (alarm & CellDiverged) Kokkos::atomic_fetch_min(&firstDiverged(), cell);
+    if (alarm & CellFast) Kokkos::atomic_fetch_min(&firstFast(), cell);
   }
 
   KOKKOS_INLINE_FUNCTION void storeVelocity(long long cell, const Real u[3], Real nuT) const {
@@ -187,7 +201,7 @@ struct StreamCollideKernel {
       zLo = sh.index(0, y, lo);
       zHi = sh.index(0, y, hi);
     }
-    bool diverged = false;
+    unsigned alarm = CellCalm;
     // Packs start at 1, 1 + lanes, ...; the last one is shifted back to end
     // at nx - 2, recomputing a few cells (same inputs, same result) rather
     // than leaving them to the slower cell-by-cell path.
@@ -205,7 +219,7 @@ struct StreamCollideKernel {
           grad[a][2] = invZ * (Lanes::load(v + zHi + x) - Lanes::load(v + zLo + x));
         }
       }
-      diverged |= collide(f, grad, fOut, u, nuT);
+      alarm |= collide(f, grad, fOut, u, nuT);
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
       if (LES) {
@@ -217,8 +231,9 @@ struct StreamCollideKernel {
       for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);
     updateCell(0, y, z);
     updateCell(nx - 1, y, z);
-    // Rare path: redo the line cell by cell to flag the exact cell.
-    if (diverged)
+    // Rare path (a blow-up, or the one step that warns): redo the line cell
+    // by cell to flag the exact cell.
+    if (alarm != CellCalm)
       for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z);
   }
 

@@ -106,7 +106,17 @@ void bindCoupling(py::module_& m) {
            py::arg("centres"), py::arg("orientations"), py::arg("velocities"), py::arg("angular_velocities"),
            "States (SI) of all bodies for the coming fluid steps; returns how many bodies were re-covered.")
       // The GIL stays held, as for FluidLattice.step (YADE's O.run thread shares Kokkos).
-      .def("advance", &HydrodynamicCoupling::advance, py::arg("steps") = 1)
+      .def("advance",
+           [](HydrodynamicCoupling& c, long long steps) {
+             try {
+               c.advance(steps);
+             } catch (const lbm::DivergenceError&) {
+               warnIfTooFast(c.fluid());  // the warning of an earlier step of this advance first
+               throw;
+             }
+             warnIfTooFast(c.fluid());
+           },
+           py::arg("steps") = 1)
       .def_property_readonly("forces", [](const HydrodynamicCoupling& c) { return toArray(c.forces()); },
                              "(n, 3) [N], mean over the last advance")
       .def_property_readonly("torques", [](const HydrodynamicCoupling& c) { return toArray(c.torques()); },

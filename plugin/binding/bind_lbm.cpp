@@ -1,5 +1,6 @@
 // Bindings of pkg/lbm: the lattice (lattice units), unit conversion and output.
 #include <cmath>
+#include <optional>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -53,11 +54,26 @@ std::vector<Real> flatten(py::array_t<Real, py::array::c_style | py::array::forc
   return std::vector<Real>(a.data(), a.data() + a.size());
 }
 
+PyObject* machWarningType = nullptr;  // rockscour.MachWarning, made by bindLbm
+
 }  // namespace
 
 namespace rockscour::binding {
 
+void warnIfTooFast(FluidLattice& fluid) {
+  const std::string warning = fluid.takeMachWarning();
+  if (warning.empty()) return;
+  if (PyErr_WarnEx(machWarningType, warning.c_str(), 1) != 0) throw py::error_already_set();
+}
+
 void bindLbm(py::module_& m) {
+  // A RuntimeWarning, so `warnings.simplefilter("error", MachWarning)` can
+  // turn it into a stop.
+  machWarningType = PyErr_NewExceptionWithDoc(
+      "rockscour._core.MachWarning",
+      "A cell of the fluid passed max_mach during a run (warned once per initial state).",
+      PyExc_RuntimeWarning, nullptr);
+  m.add_object("MachWarning", py::handle(machWarningType));
   // DivergenceError carries .step and .cell (i, j, k) besides its message.
   static py::exception<DivergenceError> divergenceType(m, "DivergenceError", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
@@ -132,16 +148,10 @@ void bindLbm(py::module_& m) {
       .def("face", [](const FluidSettings& s, int face) {
              if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
              return s.box.face[face]; })
-      .def_property("divergence_density_max",
-                    [](const FluidSettings& s) { return s.limits.rhoMax; },
-                    [](FluidSettings& s, Real v) {
-                      if (!(std::isfinite(v) && v > 1)) throw std::invalid_argument("divergence_density_max must be finite and > 1");
-                      s.limits.rhoMax = v; })
-      .def_property("divergence_speed_max",
-                    [](const FluidSettings& s) { return std::sqrt(s.limits.speed2Max); },
-                    [](FluidSettings& s, Real v) {
-                      if (!(std::isfinite(v) && v > 0)) throw std::invalid_argument("divergence_speed_max must be finite and > 0");
-                      s.limits.speed2Max = v * v; });
+      .def_readwrite("stop_mach", &FluidSettings::stopMach,
+                     "lattice Mach number that stops a run with DivergenceError (default 0.5, in (max_mach, 1])")
+      .def_readwrite("divergence_density_max", &FluidSettings::densityMax,
+                     "lattice density that stops a run with DivergenceError (default 1000, > 1)");
 
   py::class_<KernelVariant>(m, "KernelVariant")
       .def(py::init([](bool f, bool l, bool w) { return KernelVariant{f, l, w}; }),
@@ -167,11 +177,15 @@ void bindLbm(py::module_& m) {
       .def("step",
            [](FluidLattice& f, long long n) {
              if (n < 0) throw std::invalid_argument("n = " + std::to_string(n) + " steps must be >= 0");
-             rockscour::binding::runInterruptibly(n, true, [&] { f.step(1); });
+             rockscour::binding::runInterruptibly(n, true, [&] {
+               f.step(1);
+               warnIfTooFast(f);
+             });
            },
            py::arg("n") = 1,
-           "Advance n steps. Raises DivergenceError (.step, .cell) at the step the flow blows up; Ctrl-C stops "
-           "it after a whole step (KeyboardInterrupt).")
+           "Advance n steps. Raises DivergenceError (.step, .cell) at the step the flow blows up (density "
+           "or Mach past its stop limit); warns (MachWarning) once when a cell first passes max_mach; "
+           "Ctrl-C stops it after a whole step (KeyboardInterrupt).")
       .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
              requireGridShape(a, f.shape(), 1, "solid mask");
              f.setSolidCells(std::vector<std::uint8_t>(a.data(), a.data() + a.size())); },
@@ -203,11 +217,28 @@ void bindLbm(py::module_& m) {
              return out; }, py::arg("zero_centred") = false,
            "Post-collision populations (27, cells); zero_centred=True gives the stored f - w "
            "(bit-exact checkpoints).")
+      .def("les_velocity", [](const FluidLattice& f) {
+             auto v = f.lesVelocity();
+             if (v.empty()) throw std::runtime_error("les_velocity exists only with les=True");
+             return gridArray(v, f.shape(), 3); },
+           "LES: the velocity (3, nz, ny, nx) [lattice] the next step's WALE gradient reads; with "
+           "populations(zero_centred=True) it restarts a run bitwise.")
       .def("set_populations", [](FluidLattice& f, py::array_t<Real, py::array::c_style | py::array::forcecast> a,
-                                 long long steps, bool zeroCentred) {
-             f.setPopulations(flatten(a, 27 * f.shape().cells(), "populations"), steps, zeroCentred); },
+                                 long long steps, bool zeroCentred,
+                                 std::optional<py::array_t<Real, py::array::c_style | py::array::forcecast>> les) {
+             if (steps < 0) throw std::invalid_argument("steps = " + std::to_string(steps) + " must be >= 0");
+             std::vector<Real> lesVelocity;
+             if (les) {
+               requireGridShape(*les, f.shape(), 3, "les_velocity");
+               lesVelocity = flatten(*les, 3 * f.shape().cells(), "les_velocity");
+             }
+             f.setPopulations(flatten(a, 27 * f.shape().cells(), "populations"), steps, zeroCentred,
+                              les ? &lesVelocity : nullptr); },
            py::arg("populations"), py::arg("steps") = 0, py::arg("zero_centred") = false,
-           "Restore post-collision populations (27, cells) saved by populations().")
+           py::arg("les_velocity") = py::none(),
+           "Restore post-collision populations (27, cells) saved by populations(), at step `steps`. "
+           "Bitwise the saved run with zero_centred=True and, with LES, les_velocity=les_velocity() "
+           "saved with them; without les_velocity the LES velocity is recomputed (equal to round-off).")
       .def("cell_kinds", [](const FluidLattice& f) {
              auto k = f.cellKinds();
              py::array_t<std::uint8_t> out({f.shape().nz, f.shape().ny, f.shape().nx});

@@ -1,8 +1,15 @@
 #pragma once
 #include <pybind11/pybind11.h>
 
+namespace rockscour::lbm {
+class FluidLattice;
+}
+
 namespace rockscour::binding {
 int& liveKokkosObjects();
+// Emits the lattice's pending running-Mach warning as a Python MachWarning
+// (bind_lbm.cpp); throws error_already_set if warnings are errors.
+void warnIfTooFast(lbm::FluidLattice& fluid);
 void bindLbm(pybind11::module_& m);
 void bindDem(pybind11::module_& m);          // blocks (bind_dem.cpp)
 void bindCollider(pybind11::module_& m);     // CGRID neighbour search (bind_collider.cpp)

@@ -4,10 +4,10 @@
 the engines and helpers of the plugin. The compiled core is ``rockscour._core``.
 """
 from . import _core
-from ._core import DivergenceError, kokkos_info
+from ._core import DivergenceError, MachWarning, kokkos_info
 from .fluid import Fluid, FACES
 
-__all__ = ["Fluid", "FACES", "DivergenceError", "kokkos_info"]
+__all__ = ["Fluid", "FACES", "DivergenceError", "MachWarning", "kokkos_info"]
 
 import sys as _sys
 

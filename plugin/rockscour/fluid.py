@@ -52,7 +52,10 @@ class Fluid:
                   'free_slip', ('moving_wall', (ux, uy, uz) [m/s]),
                   ('velocity_inlet', (ux, uy, uz) [m/s]),
                   ('pressure_outlet', p [Pa] relative to the reference pressure).
-      max_mach    largest lattice Mach number accepted (default 0.1, at most 0.4).
+      max_mach    largest lattice Mach number accepted in the settings (default 0.1, at
+                  most 0.4); a run warns (MachWarning) once when a cell passes it.
+      stop_mach   lattice Mach number of a cell that stops a run with DivergenceError
+                  (default 0.5, in (max_mach, 1]).
       solid_weighting  weight B of moving solids in partly covered cells: 'holdych'
                   (default, B = eps (tau - 1/2) / ((1 - eps) + tau - 1/2)) or 'linear'
                   (B = eps), for tau close to 1/2 where Holdych's B vanishes unless eps = 1.
@@ -61,7 +64,7 @@ class Fluid:
 
     def __init__(self, shape, dx, nu=1e-6, rho=1000.0, dt=None, u_lattice=None, u_ref=None,
                  collision="mrt", les=False, c_wale=0.5, gravity=(0.0, 0.0, 0.0),
-                 boundaries=None, max_mach=0.1, origin=(0.0, 0.0, 0.0), solid_weighting="holdych"):
+                 boundaries=None, max_mach=0.1, stop_mach=0.5, origin=(0.0, 0.0, 0.0), solid_weighting="holdych"):
         if isinstance(shape, (str, bytes)) or len(shape) != 3 or not all(
                 isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1 for n in shape):
             raise ValueError(f"shape must be three whole, positive cell counts (nx, ny, nz), got {shape!r}")
@@ -83,6 +86,9 @@ class Fluid:
         s.les = bool(les)
         s.c_wale = float(c_wale)
         s.max_mach = float(max_mach)
+        if isinstance(stop_mach, bool) or not isinstance(stop_mach, numbers.Real):
+            raise ValueError(f"stop_mach = {stop_mach!r} must be a number in (max_mach, 1]")
+        s.stop_mach = float(stop_mach)
         if solid_weighting not in ("holdych", "linear"):
             raise ValueError(f"solid_weighting must be 'holdych' or 'linear', got {solid_weighting!r}")
         s.solid_weighting = getattr(_core.SolidWeighting, solid_weighting)
@@ -198,7 +204,8 @@ class Fluid:
         """Advance ``steps`` time steps (a whole number >= 0). With ``vtk_dir`` and
         ``vtk_every > 0``, ParaView files are written every ``vtk_every`` steps
         (and at the end) into vtk_dir, indexed by ``<basename>.pvd``. Raises
-        DivergenceError (step and cell) if the flow blows up."""
+        DivergenceError (step and cell) if the flow blows up or passes
+        ``stop_mach``; warns (MachWarning) once when a cell first passes ``max_mach``."""
         steps = whole_number(steps, "steps")
         vtk_every = whole_number(vtk_every, "vtk_every")
         if vtk_dir is None or vtk_every == 0:

@@ -24,6 +24,7 @@ O = _yw.Omega()
 
 # Fluid's parameter names (as its messages spell them) -> the engine's attributes.
 _ENGINE_NAMES = {"dt": "fluidDt", "u_lattice": "uLattice", "u_ref": "uRef", "max_mach": "maxMach",
+                 "stop_mach": "stopMach",
                  "c_wale": "cWale", "solid_weighting": "solidWeighting"}
 _NAME_PATTERN = re.compile(r"\b(" + "|".join(_ENGINE_NAMES) + r")\b")
 
@@ -109,7 +110,11 @@ class FluidEngine(PluginEngine):
     negative), so after a run its time lies within one fluidDt below YADE's
     time at the end of the step, whatever O.dt (smaller or larger than
     fluidDt) and iterPeriod; between runs it waits. ``dead`` pauses it
-    (revived, it catches up with O.time).
+    (revived, it catches up with O.time). ``fluidTime`` is the fluid's time
+    on YADE's clock: the two clocks are set equal at the first run, and again
+    at the next run whenever the fluid's state was replaced from outside
+    (``fluid.initialise``, ``fluid.lattice.set_populations(..., steps=N)``),
+    so a restored state runs on from O.time rather than wait or race to it.
 
     Output: with ``vtkDir`` and ``vtkPeriod`` > 0, a ParaView .vti file of
     the fluid at every fluid time k x vtkPeriod (from the first run on, the
@@ -159,7 +164,10 @@ class FluidEngine(PluginEngine):
                            "faces, or None: periodic); rules 'periodic', 'no_slip', 'free_slip', "
                            "('moving_wall', (ux, uy, uz) [m/s]), ('velocity_inlet', (ux, uy, uz) [m/s]), "
                            "('pressure_outlet', p [Pa])", "", _faceRules)
-    maxMach = Attribute(0.1, "largest lattice Mach number accepted (at most 0.4)", "", positiveNumber)
+    maxMach = Attribute(0.1, "largest lattice Mach number accepted in the settings (at most 0.4); a run warns "
+                        "(MachWarning) once when a cell passes it", "", positiveNumber)
+    stopMach = Attribute(0.5, "lattice Mach number of a cell that stops the run (DivergenceError), in "
+                         "(maxMach, 1]", "", positiveNumber)
     coupling = Attribute(True, "couple the blocks of the BlockEngines and YADE's spheres to the fluid", "", _flag)
     couplingMask = Attribute(0, "with coupling: couple only bodies whose mask shares a bit with it; 0: all", "",
                              _mask)
@@ -184,6 +192,8 @@ class FluidEngine(PluginEngine):
         self._lastOutputStep = None
         self._bodies = None         # CoupledBodies, with the fluid
         self._placeCheckedWithForces = False
+        self._clockOffset = 0.0     # O.time at the fluid's step 0 [s]: fluidTime = fluid.time + this
+        self._stepsAfterRun = None  # the fluid's step count when the last run ended
 
     def _attributeChanged(self, name):
         if getattr(self, "_fluid", None) is None:
@@ -210,7 +220,7 @@ class FluidEngine(PluginEngine):
     @property
     def fluidTime(self):
         """Time of the fluid's current state [s] (0 before it is built)."""
-        return 0.0 if self._fluid is None else self._fluid.time
+        return 0.0 if self._fluid is None else self._fluid.time + self._clockOffset
 
     @property
     def addsForces(self):
@@ -261,7 +271,7 @@ class FluidEngine(PluginEngine):
                           rho=values["rho"], dt=values["fluidDt"], u_lattice=values["uLattice"],
                           u_ref=values["uRef"], collision=values["collision"], les=values["les"],
                           c_wale=values["cWale"], gravity=values["gravity"], boundaries=values["boundaries"],
-                          max_mach=values["maxMach"], solid_weighting=values["solidWeighting"])
+                          max_mach=values["maxMach"], stop_mach=values["stopMach"], solid_weighting=values["solidWeighting"])
         except (ValueError, TypeError, RuntimeError) as e:
             message = _NAME_PATTERN.sub(lambda m: _ENGINE_NAMES[m.group(1)], str(e))
             if re.search(r"\bfaces?\b", message):
@@ -275,7 +285,9 @@ class FluidEngine(PluginEngine):
     def _run(self):
         fluid = self.fluid
         self._checkBlocksInside()
-        behind = (O.time + O.dt - fluid.time) / fluid.dt
+        if self._stepsAfterRun != fluid.lattice.steps:  # the first run, or a state put in from outside
+            self._clockOffset = O.time - fluid.time
+        behind = (O.time + O.dt - self.fluidTime) / fluid.dt
         steps = max(int(math.floor(behind + _STEP_SLACK)), 0)
         try:
             if self._bodies is None:
@@ -291,6 +303,8 @@ class FluidEngine(PluginEngine):
             raise EngineError(f"{self.name} at O.iter = {O.iter} (O.time = {O.time:.6g} s): {e}") from None
         except ValueError as e:
             raise EngineError(f"{self.name} at O.iter = {O.iter}: {e}") from None
+        finally:
+            self._stepsAfterRun = fluid.lattice.steps
 
     def _buoyancyGravity(self):
         """NewtonIntegrator's gravity when buoyancy is on, else None."""
