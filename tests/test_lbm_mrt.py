@@ -78,6 +78,8 @@ def random_state(rng):
     return equilibrium(1.0 + rng.uniform(-0.05, 0.05), u) * (1 + rng.uniform(-0.05, 0.05, 27))
 
 
+# The random single-cell states reach lattice Mach 0.15 on purpose (a wide test of the algebra).
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")
 @pytest.mark.parametrize("tau", [0.51, 0.6, 1.0, 2.5])
 @pytest.mark.parametrize("gravity", [(0.0, 0.0, 0.0), (1e-3, -2e-3, 5e-4)])
 @pytest.mark.parametrize("collision", ["mrt", "bgk"])

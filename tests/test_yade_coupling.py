@@ -79,7 +79,9 @@ try:
 except Exception as e:
     report(order=str(e))
 O.engines = [ForceResetter(), blocks, water, NewtonIntegrator()]
-O.bodies[0].state.vel = Vector3(10.0, 0, 0)
+# 1 m/s is 17 times what maxMach allows (0.058 m/s here) and keeps the block in the grid
+# until the first exchange, one fluidDt after the engine's first run
+O.bodies[0].state.vel = Vector3(1.0, 0, 0)
 try:
     O.run(int(2 / 0.0001), True)
 except Exception as e:

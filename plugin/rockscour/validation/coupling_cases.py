@@ -297,7 +297,10 @@ def sphere_drag(re, diameter=8.0, u_lattice=0.05, tau_max=1.0, half_width=6.0, u
     nx = int(round((upstream + downstream) * D))
     ny = nz = int(round(half_width * D))
     x0 = upstream * D
+    # max_mach 0.15: the impulsive start's pressure wave briefly lifts cells near the body
+    # past Mach 0.1 (0.1004 seen at U = 0.05, Mach 0.087) before the flow settles below it.
     f = Fluid((nx, ny, nz), dx=1.0, nu=nu, rho=1.0, dt=1.0, collision=collision, solid_weighting=weighting,
+              max_mach=0.15,
               boundaries={"x-": ("velocity_inlet", (U, 0.0, 0.0)), "x+": ("pressure_outlet", 0.0),
                           "y-": "free_slip", "y+": "free_slip", "z-": "free_slip", "z+": "free_slip"})
     _start(f, (U, 0.0, 0.0), start)
@@ -364,7 +367,10 @@ def fixed_block_force(resolution, reynolds=5.0, tau=0.7, collision="mrt", subsam
     U = reynolds * nu / a
     nx = int(round((length[0] + length[1]) * a))
     ny = nz = int(round(2 * half_width * a))
+    # max_mach 0.15: the impulsive start's pressure wave briefly lifts cells near the body
+    # past Mach 0.1 (0.1004 seen at U = 0.05, Mach 0.087) before the flow settles below it.
     f = Fluid((nx, ny, nz), dx=1.0, nu=nu, rho=1.0, dt=1.0, collision=collision, solid_weighting=weighting,
+              max_mach=0.15,
               boundaries={"x-": ("velocity_inlet", (U, 0.0, 0.0)), "x+": ("pressure_outlet", 0.0),
                           "y-": "free_slip", "y+": "free_slip", "z-": "free_slip", "z+": "free_slip"})
     _start(f, (U, 0.0, 0.0), start)
