@@ -4,7 +4,8 @@ project(rockscour LANGUAGES C CXX)
 # rockscour: YADE plugin with a Kokkos lattice-Boltzmann core.
 #
 # Targets:
-#   rockscour_core  static PIC library from pkg/**/*.cpp (INTERFACE if none)
+#   rockscour_common, rockscour_lbm, rockscour_dem, rockscour_coupling
+#                   static PIC libraries, one per layer of pkg/ (below)
 #   _core           pybind11 module from plugin/binding/*.cpp, written to
 #                   plugin/rockscour/ so `import rockscour._core` works
 # Options:
@@ -15,6 +16,8 @@ project(rockscour LANGUAGES C CXX)
 #   ROCKSCOUR_PYTHON (/usr/bin/python3)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+# compile_commands.json: tests/test_layers.py compiles probes with the layers' real flags.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(RockscourOptions)
 include(RockscourPython)
@@ -33,10 +36,39 @@ find_package(Qhull REQUIRED CONFIG)
 message(STATUS "rockscour: Eigen ${Eigen3_VERSION}, VTK ${VTK_VERSION}, OpenMP ${OpenMP_CXX_VERSION}, GLPK ${GLPK_LIBRARY}")
 
 # ---------------------------------------------------------------------------
-# rockscour_core
+# The core: one static PIC library per layer of pkg/, each seeing only the
+# layers it may (waLBerla style). A module's include root holds links to the
+# pkg/ folders it may include and nothing else, so `#include "pkg/dem/..."`
+# in pkg/lbm fails to compile. Layers:
+#   rockscour_common    pkg/common                 Kokkos, VTK
+#   rockscour_lbm       pkg/lbm  (+ common)        Kokkos
+#   rockscour_dem       pkg/dem                    Eigen, GLPK, Qhull, Kokkos
+#   rockscour_coupling  pkg/coupling (+ lbm, dem)  Eigen
 # ---------------------------------------------------------------------------
-file(GLOB_RECURSE ROCKSCOUR_CORE_SOURCES CONFIGURE_DEPENDS
-  "${CMAKE_CURRENT_SOURCE_DIR}/pkg/*.cpp")
+set(ROCKSCOUR_INCLUDE_ROOTS "${CMAKE_CURRENT_BINARY_DIR}/layers")
+
+# rockscour_layer(<name> SOURCES <files> [USES <layers it may include>] [LINKS <libraries>])
+function(rockscour_layer name)
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;USES;LINKS")
+  set(root "${ROCKSCOUR_INCLUDE_ROOTS}/${name}")
+  file(REMOVE_RECURSE "${root}")
+  file(MAKE_DIRECTORY "${root}/pkg")
+  file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}/pkg/${name}" "${root}/pkg/${name}" SYMBOLIC)
+  add_library(rockscour_${name} STATIC ${ARG_SOURCES})
+  set_target_properties(rockscour_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_features(rockscour_${name} PUBLIC cxx_std_17)
+  # PUBLIC: a layer that uses this one sees it too (and what it uses).
+  target_include_directories(rockscour_${name} PUBLIC "${root}")
+  foreach(used IN LISTS ARG_USES)
+    target_link_libraries(rockscour_${name} PUBLIC rockscour_${used})
+  endforeach()
+  target_link_libraries(rockscour_${name} PUBLIC ${ARG_LINKS})
+endfunction()
+
+file(GLOB ROCKSCOUR_COMMON_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pkg/common/*.cpp")
+file(GLOB ROCKSCOUR_LBM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pkg/lbm/*.cpp")
+file(GLOB ROCKSCOUR_DEM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pkg/dem/*.cpp")
+file(GLOB ROCKSCOUR_COUPLING_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pkg/coupling/*.cpp")
 
 # The fused fluid kernel's specialisations, one unit per collision model and
 # forcing choice (pkg/lbm/FluidStepLaunch.hpp), so `-j` compiles them side by side.
@@ -46,29 +78,22 @@ foreach(_rs_collision IN ITEMS MrtSuga BgkCollision)
     set(ROCKSCOUR_STEP_FORCING ${_rs_forcing})
     set(_rs_unit "${CMAKE_CURRENT_BINARY_DIR}/generated/FluidStep_${_rs_collision}_${_rs_forcing}.cpp")
     configure_file("${CMAKE_CURRENT_SOURCE_DIR}/pkg/lbm/FluidStepInstance.cpp.in" "${_rs_unit}" @ONLY)
-    list(APPEND ROCKSCOUR_CORE_SOURCES "${_rs_unit}")
+    list(APPEND ROCKSCOUR_LBM_SOURCES "${_rs_unit}")
   endforeach()
 endforeach()
 
-if(ROCKSCOUR_CORE_SOURCES)
-  add_library(rockscour_core STATIC ${ROCKSCOUR_CORE_SOURCES})
-  set_target_properties(rockscour_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  set(_rs_vis PUBLIC)
-else()
-  message(STATUS "rockscour: no pkg/**/*.cpp yet; rockscour_core is an INTERFACE library")
-  add_library(rockscour_core INTERFACE)
-  set(_rs_vis INTERFACE)
-endif()
-add_library(rockscour::core ALIAS rockscour_core)
-
-target_include_directories(rockscour_core ${_rs_vis} "${CMAKE_CURRENT_SOURCE_DIR}")
-target_compile_features(rockscour_core ${_rs_vis} cxx_std_17)
-target_link_libraries(rockscour_core ${_rs_vis}
-  Kokkos::kokkos Eigen3::Eigen ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ${GLPK_LIBRARY} Qhull::qhull_r)
-target_include_directories(rockscour_core SYSTEM ${_rs_vis} "${GLPK_INCLUDE_DIR}")
+rockscour_layer(common SOURCES ${ROCKSCOUR_COMMON_SOURCES} LINKS Kokkos::kokkos OpenMP::OpenMP_CXX ${VTK_LIBRARIES})
+rockscour_layer(lbm SOURCES ${ROCKSCOUR_LBM_SOURCES} USES common LINKS Kokkos::kokkos)
+rockscour_layer(dem SOURCES ${ROCKSCOUR_DEM_SOURCES}
+  LINKS Kokkos::kokkos OpenMP::OpenMP_CXX Eigen3::Eigen ${GLPK_LIBRARY} Qhull::qhull_r)
+target_include_directories(rockscour_dem SYSTEM PRIVATE "${GLPK_INCLUDE_DIR}")
+rockscour_layer(coupling SOURCES ${ROCKSCOUR_COUPLING_SOURCES} USES lbm dem LINKS Eigen3::Eigen)
 if(ROCKSCOUR_SINGLE_PRECISION)
-  target_compile_definitions(rockscour_core ${_rs_vis} ROCKSCOUR_SINGLE_PRECISION=1)
+  # Real (pkg/common/Real.hpp) is float in every layer that uses common.
+  target_compile_definitions(rockscour_common PUBLIC ROCKSCOUR_SINGLE_PRECISION=1)
 endif()
+set(ROCKSCOUR_CORE_SOURCES ${ROCKSCOUR_COMMON_SOURCES} ${ROCKSCOUR_LBM_SOURCES} ${ROCKSCOUR_DEM_SOURCES}
+  ${ROCKSCOUR_COUPLING_SOURCES})
 
 # ---------------------------------------------------------------------------
 # _core (pybind11 module) -> plugin/rockscour/_core.<abi>.so
@@ -80,7 +105,9 @@ set(ROCKSCOUR_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/plugin/rockscour" CACHE PA
 
 if(ROCKSCOUR_BINDING_SOURCES)
   pybind11_add_module(_core ${ROCKSCOUR_BINDING_SOURCES})
-  target_link_libraries(_core PRIVATE rockscour_core)
+  # The bindings see every layer, and plugin/binding through the repository root.
+  target_link_libraries(_core PRIVATE rockscour_coupling)
+  target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   # Boost.Python (Debian libboost-python1.74-dev): YADE's State vectors are
   # Boost.Python objects; BlockEngine reads the Eigen values they hold directly
   # instead of through Python (bench/yade_mode.py: YADE mode on 2 threads at
@@ -88,10 +115,14 @@ if(ROCKSCOUR_BINDING_SOURCES)
   find_library(BOOST_PYTHON_LIBRARY
     NAMES boost_python${Python_VERSION_MAJOR}${Python_VERSION_MINOR} boost_python311 boost_python3 REQUIRED)
   target_link_libraries(_core PRIVATE ${BOOST_PYTHON_LIBRARY})
-  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ROCKSCOUR_MODULE_DIR}")
+  # Benchmark drivers (timed loops) in a module of their own, not in the shipped _core.
+  pybind11_add_module(_bench "${CMAKE_CURRENT_SOURCE_DIR}/plugin/bench_binding/bench_module.cpp")
+  target_link_libraries(_bench PRIVATE rockscour_dem)
+  target_include_directories(_bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_target_properties(_core _bench PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ROCKSCOUR_MODULE_DIR}")
   foreach(_cfg IN ITEMS Debug Release RelWithDebInfo MinSizeRel)
     string(TOUPPER ${_cfg} _CFG)
-    set_target_properties(_core PROPERTIES
+    set_target_properties(_core _bench PROPERTIES
       LIBRARY_OUTPUT_DIRECTORY_${_CFG} "${ROCKSCOUR_MODULE_DIR}")
   endforeach()
   set(_rs_vtk_targets _core)
@@ -100,9 +131,7 @@ else()
   set(_rs_vtk_targets "")
 endif()
 
-if(ROCKSCOUR_CORE_SOURCES)
-  list(APPEND _rs_vtk_targets rockscour_core)
-endif()
+list(APPEND _rs_vtk_targets rockscour_common)
 if(_rs_vtk_targets AND COMMAND vtk_module_autoinit)
   vtk_module_autoinit(TARGETS ${_rs_vtk_targets} MODULES ${VTK_LIBRARIES})
 endif()

@@ -43,6 +43,13 @@ def core():
     return _core
 
 
+def bench_drivers():
+    """The benchmark module rockscour._bench (timed C++ loops, not part of _core)."""
+    core()
+    from rockscour import _bench
+    return _bench
+
+
 def lbm_cases():
     core()
     from rockscour.validation import lbm_cases as cases

@@ -15,7 +15,7 @@ sign of their clearance. Starts of the dedicated solver:
             previous pose's basis (the DEM case: one contact over time steps)
   unmoved   every pose starts from its own optimal basis (the best case)
 GLPK always builds a fresh problem (its cold time is the reference of every
-row). Everything is solved and timed in C++ (_core.overlap_lp_batch,
+row). Everything is solved and timed in C++ (_bench.overlap_lp_batch,
 std::chrono over whole batches, fastest of --repeats passes), one thread.
 Speed-up = GLPK ns / dedicated ns, measured in the same process and run.
 
@@ -142,12 +142,13 @@ def trajectories(np, rng, poses, steps):
 # --------------------------------------------------------------------------- timing
 
 def time_rows(np, core, a):
+    drivers = C.bench_drivers()
     rng = np.random.default_rng(a.seed)
     rows = []
     for kind in TYPES:
         shapes = make_shapes(np, core, rng, kind)
         pool = candidates(np, rng, shapes, 3 * a.pairs)
-        s = core.overlap_lp_batch(*stack(np, pool), solvers=["dedicated"])["clearance_dedicated"]
+        s = drivers.overlap_lp_batch(*stack(np, pool), solvers=["dedicated"])["clearance_dedicated"]
         for state in ("overlap", "apart"):
             chosen = [p for p, v in zip(pool, s) if (v < -1e-6 if state == "overlap" else v > 1e-6)][:a.pairs]
             n_traj = max(1, len(chosen) // a.steps)
@@ -157,7 +158,7 @@ def time_rows(np, core, a):
                 warm = {"cold": "cold", "warm": "previous", "unmoved": "own"}[start]
                 with C.LoadMonitor(1) as mon:
                     cpu0 = time.process_time()
-                    r = core.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated", "glpk"], warm=warm,
+                    r = drivers.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated", "glpk"], warm=warm,
                                               repeats=a.repeats, analytic_centre=(state == "overlap"))
                     cpu = time.process_time() - cpu0
                 size = np.ones(len(counts))

@@ -2,10 +2,13 @@
 import pytest
 
 
-def refused(fn, *fragments):
-    """fn() must raise ValueError whose message contains every fragment."""
+def refused(call, *fragments):
+    """call() must raise ValueError whose message contains every fragment;
+    returns the message."""
     with pytest.raises(ValueError) as info:
-        fn()
-    print(info.value)
+        call()
+    message = str(info.value)
+    print("refused:", message)
     for f in fragments:
-        assert f in str(info.value)
+        assert f in message, f"{f!r} missing from message {message!r}"
+    return message

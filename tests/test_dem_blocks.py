@@ -121,10 +121,8 @@ def test_too_many_faces_are_refused_at_once():
     for n in (40, 400, 4000):
         p = rng.normal(size=(n, 3))
         p /= np.linalg.norm(p, axis=1)[:, None]
-        refused(lambda: Block.from_vertices(p), f"the {n} vertices has", "at most 64")
-        with pytest.raises(ValueError) as info:
-            Block.from_vertices(p)
-        assert int(str(info.value).split(" faces;")[0].split()[-1]) > 64
+        message = refused(lambda: Block.from_vertices(p), f"the {n} vertices has", "at most 64")
+        assert int(message.split(" faces;")[0].split()[-1]) > 64
     # the plane route: more than 64 planes refused before the corners are searched
     t = 2 * np.pi * np.arange(70) / 70
     side = np.c_[np.cos(t), np.sin(t), np.zeros(70)]

@@ -15,14 +15,14 @@ over the planes of both blocks; s* < 0 overlap, 0 touching, > 0 apart.
   convergence.
 * Warm starts give the cold answer along trajectories and with invalid bases.
 * Errors name the parameter.
-All pairs are solved in C++ by _core.overlap_lp_batch.
+All pairs are solved in C++ by _bench.overlap_lp_batch (the benchmark module).
 """
 import math
 
 import numpy as np
 import pytest
 
-from rockscour import _core
+from rockscour import _bench, _core
 from helpers_errors import refused
 
 Block = _core.ConvexBlock
@@ -113,7 +113,7 @@ def shape_pool(rng):
 
 
 class PairSet:
-    """Pairs stacked for _core.overlap_lp_batch, with a size, a family name and
+    """Pairs stacked for _bench.overlap_lp_batch, with a size, a family name and
     (where known in closed form) the expected clearance of each pair."""
 
     def __init__(self):
@@ -272,9 +272,9 @@ def solved():
     add_random_pairs(rng, pairs, shape_pool(rng), MIN_RANDOM_PAIRS)
     add_degenerate_pairs(rng, pairs)
     normals, offsets, counts = pairs.arrays()
-    before = _core.overlap_lp_fallback_count()
-    out = _core.overlap_lp_batch(normals, offsets, counts, analytic_centre=True)
-    out["fallbacks_total"] = _core.overlap_lp_fallback_count() - before
+    before = _bench.overlap_lp_fallback_count()
+    out = _bench.overlap_lp_batch(normals, offsets, counts, analytic_centre=True)
+    out["fallbacks_total"] = _bench.overlap_lp_fallback_count() - before
     return pairs, out
 
 
@@ -498,9 +498,9 @@ def test_warm_start_matches_cold_start_along_trajectories():
             pairs.add("trajectory", sa.placed(RA, ca), sb.placed(RB, cb), max(sa.radius, sb.radius))
             RB = spin @ RB
     normals, offsets, counts = pairs.arrays()
-    cold = _core.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated", "glpk"], warm="cold")
-    warm = _core.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated"], warm="previous")
-    own = _core.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated"], warm="own")
+    cold = _bench.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated", "glpk"], warm="cold")
+    warm = _bench.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated"], warm="previous")
+    own = _bench.overlap_lp_batch(normals, offsets, counts, solvers=["dedicated"], warm="own")
     size = np.array(pairs.size)
     d_warm = np.abs(warm["clearance_dedicated"] - cold["clearance_dedicated"]) / size
     d_own = np.abs(own["clearance_dedicated"] - cold["clearance_dedicated"]) / size
@@ -562,10 +562,10 @@ def test_errors_name_the_parameter():
     refused(lambda: _core.analytic_centre(cube_n, cube_b, cube_n, cube_b, [np.nan, 0, 0]), "start")
     refused(lambda: _core.analytic_centre(cube_n, cube_b, cube_n, cube_b + 1, [0.5, 0, 0]), "strictly inside",
             "plane 0 of block A")
-    refused(lambda: _core.overlap_lp_batch(np.vstack([cube_n, cube_n]), np.ones(12), [[6, 5]]), "counts")
-    refused(lambda: _core.overlap_lp_batch(np.vstack([many, other]), np.ones(140), [[100, 40]]),
+    refused(lambda: _bench.overlap_lp_batch(np.vstack([cube_n, cube_n]), np.ones(12), [[6, 5]]), "counts")
+    refused(lambda: _bench.overlap_lp_batch(np.vstack([many, other]), np.ones(140), [[100, 40]]),
             "counts: pair 0", "128")
-    refused(lambda: _core.overlap_lp_batch(np.vstack([bad, cube_n]), np.ones(12), [[6, 6]]), "normals", "row 2")
+    refused(lambda: _bench.overlap_lp_batch(np.vstack([bad, cube_n]), np.ones(12), [[6, 6]]), "normals", "row 2")
 
 
 def test_overlap_volume_and_centroid_match_the_exact_intersection():

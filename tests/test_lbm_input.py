@@ -6,20 +6,10 @@ import numpy as np
 import pytest
 
 from rockscour import Fluid, _core
+from helpers_errors import refused
 
 BAD_POSITIVE = [math.nan, math.inf, -math.inf, -1.0, 0.0]
 GOOD = dict(dx=1e-3, nu=1e-6, rho=1000.0, dt=1e-4)
-
-
-def refused(call, *words):
-    """Run call, expect ValueError whose message contains every word."""
-    with pytest.raises(ValueError) as info:
-        call()
-    message = str(info.value)
-    print("refused:", message)
-    for w in words:
-        assert w in message, f"{w!r} missing from message {message!r}"
-    return message
 
 
 # -- lattice_units ---------------------------------------------------------

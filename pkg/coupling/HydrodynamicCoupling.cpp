@@ -6,13 +6,11 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "pkg/common/Require.hpp"
+
 namespace rockscour::coupling {
 
 namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
 
 CoverageGrid gridOf(const lbm::FluidLattice& fluid, double dx, const Eigen::Vector3d& origin, int subsamples) {
   CoverageGrid g;

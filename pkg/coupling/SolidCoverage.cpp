@@ -6,20 +6,12 @@
 #include <stdexcept>
 #include <string>
 
-
 #include "pkg/common/Divide.hpp"
+#include "pkg/common/Require.hpp"
 #include "pkg/dem/ConvexBlock.hpp"
-#include "pkg/lbm/PartialSaturation.hpp"
+#include "pkg/lbm/SolidSlots.hpp"
 
 namespace rockscour::coupling {
-
-namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
-
-}  // namespace
 
 SolidCoverage::SolidCoverage(const CoverageGrid& grid) : grid_(grid) {
   for (int n : grid_.cells) require(n >= 1, "coverage grid must have at least one cell along every axis");
@@ -84,10 +76,12 @@ int SolidCoverage::update(const std::vector<Eigen::Vector3d>& centres,
     Body& b = bodies_[i];
     if (!(centres[i].allFinite() && orientations[i].coeffs().allFinite()))
       require(false, "pose of body " + std::to_string(i) + " is not finite");
-    const bool same = b.covered && b.centre == centres[i] && b.orientation.coeffs() == orientations[i].coeffs();
+    require(orientations[i].norm() > 0, "orientation of body " + std::to_string(i) + " is the zero quaternion");
+    const Eigen::Quaterniond q = orientations[i].normalized();
+    const bool same = b.covered && b.centre == centres[i] && b.orientation.coeffs() == q.coeffs();
     if (same) continue;
     b.centre = centres[i];
-    b.orientation = orientations[i];
+    b.orientation = q;
     moved.push_back(i);
   }
   long long examined = 0;

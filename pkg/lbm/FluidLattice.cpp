@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "pkg/common/AvailableMemory.hpp"
+#include "pkg/common/Require.hpp"
 #include "pkg/lbm/FluidStepLaunch.hpp"
 #include "pkg/lbm/FieldKernels.hpp"
 
@@ -16,10 +17,6 @@ namespace {
 
 constexpr long long noCell = LLONG_MAX;
 const char* faceNames[numFaces] = {"x-", "x+", "y-", "y+", "z-", "z+"};
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
 
 using HostRange = launch_detail::CellRange;  // FluidStepLaunch.hpp
 

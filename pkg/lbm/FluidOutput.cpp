@@ -12,7 +12,7 @@ std::vector<GridField> physicalFields(const FluidLattice& fluid, const LatticeUn
   for (std::size_t i = 0; i < 3 * n; ++i) velocity.data[i] = u[i] * units.velocity();
   for (std::size_t i = 0; i < n; ++i) {
     // p - p0 = cs^2 (rho - rho0) in lattice units.
-    pressure.data[i] = (rho[i] - 1.0) / 3.0 * units.pressure();
+    pressure.data[i] = units.pressureOfDensity(rho[i]);
     density.data[i] = rho[i] * units.rho;
   }
   std::vector<GridField> fields{velocity, pressure, density};

@@ -34,6 +34,10 @@ struct LatticeUnits {
   double pressure() const { return rho * velocity() * velocity(); }  // [Pa] per lattice unit
   double viscosity() const { return dx * dx / dt; }            // [m^2/s] per lattice unit
   double force() const { return pressure() * dx * dx; }        // [N] per lattice unit
+  // The lattice's equation of state p = cs^2 (rho - 1), cs^2 = 1/3: pressure
+  // [Pa] relative to the reference state from a lattice density, and back.
+  double pressureOfDensity(double rhoLattice) const { return (rhoLattice - 1.0) / 3.0 * pressure(); }
+  double densityOfPressure(double pascal) const { return 1.0 + 3.0 * pascal / pressure(); }
 };
 
 LatticeUnits makeLatticeUnits(const PhysicalFluid& fluid);

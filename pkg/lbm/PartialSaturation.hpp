@@ -38,12 +38,9 @@
 #include "pkg/lbm/Boundary.hpp"
 #include "pkg/lbm/Equilibrium.hpp"
 #include "pkg/lbm/LatticeViews.hpp"
+#include "pkg/lbm/SolidSlots.hpp"
 
 namespace rockscour::lbm {
-
-// Bodies one cell can be shared by; a cell touched by more keeps the largest
-// fractions (SolidCoverage, pkg/coupling).
-inline constexpr int kSolidsPerCell = 4;
 
 // Covered cells and who covers them, in lattice units. An unused slot has
 // body -1. Entries are sorted by cell index; those of x-line y + ny z are

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <pybind11/numpy.h>
 
 namespace rockscour::binding {
@@ -16,6 +17,17 @@ inline std::vector<Eigen::Vector3d> toPoints(const Points& a, const char* what) 
     throw std::invalid_argument(std::string(what) + " must be an array of shape (n, 3)");
   std::vector<Eigen::Vector3d> out(a.shape(0));
   for (pybind11::ssize_t i = 0; i < a.shape(0); ++i) out[i] = {a.at(i, 0), a.at(i, 1), a.at(i, 2)};
+  return out;
+}
+
+// Quaternions (w, x, y, z), one per row, as given (the cores normalise them);
+// rows >= 0: the number of rows required.
+inline std::vector<Eigen::Quaterniond> toQuaternions(const Points& a, const char* what, long long rows = -1) {
+  if (a.ndim() != 2 || a.shape(1) != 4 || (rows >= 0 && a.shape(0) != rows))
+    throw std::invalid_argument(std::string(what) + " must be an array of shape (" +
+                                (rows >= 0 ? std::to_string(rows) : std::string("n")) + ", 4): quaternions (w, x, y, z)");
+  std::vector<Eigen::Quaterniond> out(a.shape(0));
+  for (pybind11::ssize_t i = 0; i < a.shape(0); ++i) out[i] = {a.at(i, 0), a.at(i, 1), a.at(i, 2), a.at(i, 3)};
   return out;
 }
 

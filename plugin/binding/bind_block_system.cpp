@@ -38,14 +38,6 @@ OverlapSolver solverNamed(const std::string& name) {
   throw std::invalid_argument("solver = '" + name + "' must be 'dedicated' or 'glpk'");
 }
 
-std::vector<Eigen::Quaterniond> toQuaternions(const rockscour::binding::Points& a) {
-  if (a.ndim() != 2 || a.shape(1) != 4)
-    throw std::invalid_argument("orientations must be an array of shape (n, 4): quaternions (w, x, y, z)");
-  std::vector<Eigen::Quaterniond> out(a.shape(0));
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = {a.at(i, 0), a.at(i, 1), a.at(i, 2), a.at(i, 3)};
-  return out;
-}
-
 void checkBlock(const BlockSystem& s, int b) {
   if (b < 0 || b >= s.size())
     throw py::index_error("block = " + std::to_string(b) + " is not in 0.." + std::to_string(s.size() - 1));
@@ -212,7 +204,7 @@ void bindBlockSystem(py::module_& m) {
            [](BlockSystem& s, const rockscour::binding::Points& x, const rockscour::binding::Points& q,
               const rockscour::binding::Points& v, const rockscour::binding::Points& w, long long step) {
              RunGuard::requireIdle(&s, "BlockSystem.impose_states");
-             s.imposeStates(rockscour::binding::toPoints(x, "positions"), toQuaternions(q),
+             s.imposeStates(rockscour::binding::toPoints(x, "positions"), rockscour::binding::toQuaternions(q, "orientations"),
                             rockscour::binding::toPoints(v, "velocities"),
                             rockscour::binding::toPoints(w, "angular_velocities"), step);
            },

@@ -16,15 +16,6 @@ using namespace rockscour::coupling;
 
 namespace {
 
-std::vector<Eigen::Quaterniond> toQuaternions(const binding::Points& a, std::size_t n, const char* what) {
-  if (a.ndim() != 2 || a.shape(1) != 4 || std::size_t(a.shape(0)) != n)
-    throw std::invalid_argument(std::string(what) + " must be an array of shape (" + std::to_string(n) +
-                                ", 4), quaternions (w, x, y, z)");
-  std::vector<Eigen::Quaterniond> q(n);
-  for (std::size_t i = 0; i < n; ++i) q[i] = Eigen::Quaterniond(a.at(i, 0), a.at(i, 1), a.at(i, 2), a.at(i, 3)).normalized();
-  return q;
-}
-
 std::vector<Eigen::Vector3d> rows(const binding::Points& a, std::size_t n, const char* what) {
   auto v = binding::toPoints(a, what);
   if (v.size() != n)
@@ -71,7 +62,7 @@ void bindCoupling(py::module_& m) {
            py::arg("subsamples") = 4)
       .def("update",
            [](SolidCoverage& s, const Points& centres, const Points& orientations) {
-             return s.update(rows(centres, s.size(), "centres"), toQuaternions(orientations, s.size(), "orientations"));
+             return s.update(rows(centres, s.size(), "centres"), binding::toQuaternions(orientations, "orientations", s.size()));
            },
            py::arg("centres"), py::arg("orientations"),
            "New poses (n, 3) [m] and (n, 4); recomputes moved bodies, returns how many.")
@@ -100,7 +91,7 @@ void bindCoupling(py::module_& m) {
            [](HydrodynamicCoupling& c, const Points& centres, const Points& orientations, const Points& velocities,
               const Points& spins) {
              const std::size_t n = c.size();
-             return c.setStates(rows(centres, n, "centres"), toQuaternions(orientations, n, "orientations"),
+             return c.setStates(rows(centres, n, "centres"), binding::toQuaternions(orientations, "orientations", n),
                                 rows(velocities, n, "velocities"), rows(spins, n, "angular velocities"));
            },
            py::arg("centres"), py::arg("orientations"), py::arg("velocities"), py::arg("angular_velocities"),

@@ -265,7 +265,11 @@ void bindLbm(py::module_& m) {
       .def_property_readonly("acceleration", &LatticeUnits::acceleration)
       .def_property_readonly("pressure", &LatticeUnits::pressure)
       .def_property_readonly("viscosity", &LatticeUnits::viscosity)
-      .def_property_readonly("force", &LatticeUnits::force);
+      .def_property_readonly("force", &LatticeUnits::force)
+      .def("pressure_of_density", py::vectorize(&LatticeUnits::pressureOfDensity), py::arg("rho_lattice"),
+           "pressure [Pa] relative to the reference state of a lattice density (p = (rho - 1) / 3, scaled)")
+      .def("density_of_pressure", py::vectorize(&LatticeUnits::densityOfPressure), py::arg("pressure"),
+           "lattice density of a pressure [Pa] relative to the reference state");
   m.def("lattice_units",
         [](double dx, double nu, double rho, std::optional<double> dt, std::optional<double> uLattice,
            std::optional<double> uRef, double maxMach) {

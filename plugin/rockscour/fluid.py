@@ -138,7 +138,7 @@ class Fluid:
         elif name == "pressure_outlet":
             if value is None:
                 raise ValueError(f"boundary of face {face}: pressure_outlet needs a pressure [Pa]")
-            density = 1.0 + 3.0 * float(value) / self.units.pressure
+            density = float(self.units.density_of_pressure(float(value)))
         elif value is not None:
             raise ValueError(f"boundary of face {face}: {name} takes no value")
         return _core.FaceRule(_FACE_TYPES[name], velocity, density)
@@ -246,7 +246,7 @@ class Fluid:
 
     def pressure(self):
         """Pressure relative to the reference state [Pa]: cs^2 (rho - rho0)."""
-        return (self.lattice.density() - 1.0) / 3.0 * self.units.pressure
+        return self.units.pressure_of_density(self.lattice.density())
 
     def eddy_viscosity(self):
         """WALE eddy viscosity [m^2/s] (les=True only)."""
