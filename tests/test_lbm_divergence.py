@@ -46,6 +46,7 @@ def unstable_lattice():
     return L
 
 
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")  # it passes max_mach on its way to blowing up
 def test_blow_up_is_caught_at_the_step_it_happens():
     assert issubclass(DivergenceError, RuntimeError)
     assert DivergenceError is _core.DivergenceError
@@ -163,12 +164,13 @@ def test_running_mach_warns_once_then_stops(collision):
     # the uniform flow passes Mach 0.1 at the step the analytic u = g s says, in every cell: cell (0, 0, 0)
     assert abs(warned_at - first_step_past(0.1)) <= 1 and m.groups()[1:4] == ("0", "0", "0")
     assert 0.1 < float(m.group(5)) < 0.1 + 2e-4 * math.sqrt(3)
-    # an identical run: below max_mach one step before, above at that step
+    # an identical run: below max_mach one step before, above at that step (where it warns)
     again = driven_box(collision=collision)
     again.run(warned_at - 1)
     peak = lambda fl: np.sqrt((fl.lattice.velocity() ** 2).sum(axis=0)).max() * math.sqrt(3)
     assert peak(again) <= 0.1
-    again.lattice.step(1)
+    with pytest.warns(MachWarning, match=f"at step {warned_at} "):
+        again.lattice.step(1)
     assert peak(again) > 0.1
     # the stop: DivergenceError at the step Mach passes stop_mach = 0.5, naming step and cell
     stopped = info.value.step
@@ -230,6 +232,7 @@ def test_density_limit_setting_is_used():
     assert float(m.group(5)) == pytest.approx(8 / 27 * 3 + 19 / 27, rel=1e-5)
 
 
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")  # it passes max_mach on its way to blowing up
 def test_fluid_run_raises_divergence():
     # SI wrapper: tau = 0.5005 and a 0.1 lattice velocity field
     f = Fluid((12, 10, 8), dx=1.0, nu=1.0 / 6000.0, dt=1.0, collision="bgk", max_mach=0.4)
