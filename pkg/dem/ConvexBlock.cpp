@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <map>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
+#include <map>
 #include <sstream>
 
 extern "C" {
@@ -252,6 +252,7 @@ void hullPlanes(const std::vector<Eigen::Vector3d>& points, double tolerance, st
   char* errorText = nullptr;
   std::size_t errorSize = 0;
   FILE* errors = open_memstream(&errorText, &errorSize);  // Qhull's message, for ours
+  if (!errors) refuse("no memory for the convex hull of " + std::to_string(points.size()) + " vertices");
   qhT qhull;
   qhT* qh = &qhull;
   qh_zero(qh, errors);
