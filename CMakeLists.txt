@@ -42,7 +42,7 @@ message(STATUS "rockscour: Eigen ${Eigen3_VERSION}, VTK ${VTK_VERSION}, OpenMP $
 # in pkg/lbm fails to compile. Layers:
 #   rockscour_common    pkg/common                 Kokkos, VTK
 #   rockscour_lbm       pkg/lbm  (+ common)        Kokkos
-#   rockscour_dem       pkg/dem                    Eigen, GLPK, Qhull, Kokkos
+#   rockscour_dem       pkg/dem  (+ common)        Eigen, GLPK, Qhull, Kokkos
 #   rockscour_coupling  pkg/coupling (+ lbm, dem)  Eigen
 # ---------------------------------------------------------------------------
 set(ROCKSCOUR_INCLUDE_ROOTS "${CMAKE_CURRENT_BINARY_DIR}/layers")
@@ -84,7 +84,7 @@ endforeach()
 
 rockscour_layer(common SOURCES ${ROCKSCOUR_COMMON_SOURCES} LINKS Kokkos::kokkos OpenMP::OpenMP_CXX ${VTK_LIBRARIES})
 rockscour_layer(lbm SOURCES ${ROCKSCOUR_LBM_SOURCES} USES common LINKS Kokkos::kokkos)
-rockscour_layer(dem SOURCES ${ROCKSCOUR_DEM_SOURCES}
+rockscour_layer(dem SOURCES ${ROCKSCOUR_DEM_SOURCES} USES common
   LINKS Kokkos::kokkos OpenMP::OpenMP_CXX Eigen3::Eigen ${GLPK_LIBRARY} Qhull::qhull_r)
 target_include_directories(rockscour_dem SYSTEM PRIVATE "${GLPK_INCLUDE_DIR}")
 rockscour_layer(coupling SOURCES ${ROCKSCOUR_COUPLING_SOURCES} USES lbm dem LINKS Eigen3::Eigen)

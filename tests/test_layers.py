@@ -16,7 +16,7 @@ BUILD = os.environ.get("ROCKSCOUR_BUILD_DIR", os.path.join(REPO, "build"))
 # A light header of each layer, and which layers each layer may include.
 HEADER = {"common": "pkg/common/Divide.hpp", "lbm": "pkg/lbm/D3Q27.hpp",
           "dem": "pkg/dem/BlockMaterial.hpp", "coupling": "pkg/coupling/SolidCoverage.hpp"}
-MAY_USE = {"common": {"common"}, "lbm": {"common", "lbm"}, "dem": {"dem"},
+MAY_USE = {"common": {"common"}, "lbm": {"common", "lbm"}, "dem": {"common", "dem"},
            "coupling": {"common", "lbm", "dem", "coupling"}}
 
 

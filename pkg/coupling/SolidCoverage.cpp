@@ -8,6 +8,7 @@
 
 #include "pkg/common/Divide.hpp"
 #include "pkg/common/Require.hpp"
+#include "pkg/coupling/CouplingParameters.hpp"
 #include "pkg/dem/ConvexBlock.hpp"
 #include "pkg/lbm/SolidSlots.hpp"
 
@@ -17,8 +18,7 @@ SolidCoverage::SolidCoverage(const CoverageGrid& grid) : grid_(grid) {
   for (int n : grid_.cells) require(n >= 1, "coverage grid must have at least one cell along every axis");
   require(std::isfinite(grid_.dx) && grid_.dx > 0, "coverage grid cell size dx must be finite and > 0");
   require(grid_.origin.allFinite(), "coverage grid origin must be finite");
-  require(grid_.subsamples >= 1 && grid_.subsamples <= 64,
-          "subsamples = " + std::to_string(grid_.subsamples) + " must lie in 1..64 (chords per cell and axis)");
+  kCouplingParameters.check("subsamples", grid_.subsamples, Spelling::Python);
   entryOfCell_.assign(std::size_t(grid_.cells[0]) * grid_.cells[1] * grid_.cells[2], -1);
 }
 

@@ -8,34 +8,69 @@
 #include <stdexcept>
 #include <string>
 
+#include "pkg/common/Parameter.hpp"
+
 namespace rockscour::dem {
 
 struct BlockMaterial {
-  double density = 2600;           // [kg/m^3]
-  double normalStiffness = 1e10;   // jkn [Pa/m]
-  double shearStiffness = 1e10;    // jks [Pa/m]
-  double frictionAngle = 0.5236;   // phi [rad] (30 deg)
-  double cohesion = 0;             // c: shear strength at zero normal stress [Pa]; lost at first slip
-  double tensileStrength = 0;      // T: tensile strength [Pa]; lost at first failure
+  double density;             // [kg/m^3]
+  double normalStiffness;     // jkn [Pa/m]
+  double shearStiffness;      // jks [Pa/m]
+  double frictionAngle;       // phi [rad]
+  double cohesion;            // c: shear strength at zero normal stress [Pa]; lost at first slip
+  double tensileStrength;     // T: tensile strength [Pa]; lost at first failure
   // Normal dashpot as a fraction of critical damping of the contact's
   // mass-spring pair, 2 zeta sqrt(m_eff kn A); 0 keeps collisions elastic.
-  double normalDampingRatio = 0;   // zeta [-]
+  double normalDampingRatio;  // zeta [-]
 
-  void validate(const std::string& where) const {
-    auto need = [&](bool ok, const char* name, const char* limit, double value) {
-      if (!ok) throw std::invalid_argument(where + ": " + name + " = " + std::to_string(value) + " must be " + limit);
-    };
-    need(std::isfinite(density) && density > 0, "density", "> 0 [kg/m^3]", density);
-    need(std::isfinite(normalStiffness) && normalStiffness > 0, "normal_stiffness", "> 0 [Pa/m]", normalStiffness);
-    need(std::isfinite(shearStiffness) && shearStiffness >= 0, "shear_stiffness", ">= 0 [Pa/m]", shearStiffness);
-    need(std::isfinite(frictionAngle) && frictionAngle >= 0 && frictionAngle < 1.5707963267948966,
-         "friction_angle", "in [0, pi/2) [rad]", frictionAngle);
-    need(std::isfinite(cohesion) && cohesion >= 0, "cohesion", ">= 0 [Pa]", cohesion);
-    need(std::isfinite(tensileStrength) && tensileStrength >= 0, "tensile_strength", ">= 0 [Pa]", tensileStrength);
-    need(std::isfinite(normalDampingRatio) && normalDampingRatio >= 0 && normalDampingRatio <= 1,
-         "normal_damping", "in [0, 1] (fraction of critical)", normalDampingRatio);
-  }
+  BlockMaterial();  // every field at its declared default (kBlockMaterialFields)
+  // Refuses a value outside its declared limits, naming the parameter as
+  // spelled in `spelling`, after `where` ("material 2").
+  void validate(const std::string& where, Spelling spelling = Spelling::Python) const;
 };
+
+// The material's parameters, declared once: each row is a parameter of
+// BlockMat, BlockSystem.add_material and their help, and the field it sets.
+struct BlockMaterialField {
+  Parameter parameter;
+  double BlockMaterial::*field;
+};
+inline constexpr BlockMaterialField kBlockMaterialFields[] = {
+    {Parameter::numberOf("density", "kg/m^3", 2600, "density of the rock").above(0), &BlockMaterial::density},
+    {Parameter::numberOf("normal_stiffness", "Pa/m", 1e10, "joint normal stiffness jkn, per unit contact area")
+         .above(0),
+     &BlockMaterial::normalStiffness},
+    {Parameter::numberOf("shear_stiffness", "Pa/m", 1e10, "joint shear stiffness jks, per unit contact area")
+         .atLeast(0),
+     &BlockMaterial::shearStiffness},
+    {Parameter::numberOf("friction_angle", "rad", 0.5235987755982988, "joint friction angle phi (30 degrees)")
+         .atLeast(0).below(1.5707963267948966),
+     &BlockMaterial::frictionAngle},
+    {Parameter::numberOf("cohesion", "Pa", 0, "cohesion c of bonded joints: shear strength at zero normal stress")
+         .atLeast(0),
+     &BlockMaterial::cohesion},
+    {Parameter::numberOf("tensile_strength", "Pa", 0, "tensile strength T of bonded joints").atLeast(0),
+     &BlockMaterial::tensileStrength},
+    {Parameter::numberOf("normal_damping", "", 0,
+                         "normal dashpot as a fraction of critical damping (0: elastic impacts)")
+         .atLeast(0).atMost(1),
+     &BlockMaterial::normalDampingRatio},
+};
+
+inline constexpr ParameterTable kBlockMaterialParameters{"block material", kBlockMaterialFields};
+
+inline BlockMaterial::BlockMaterial() {
+  for (const BlockMaterialField& f : kBlockMaterialFields) this->*f.field = f.parameter.number;
+}
+
+inline void BlockMaterial::validate(const std::string& where, Spelling spelling) const {
+  for (const BlockMaterialField& f : kBlockMaterialFields)
+    try {
+      f.parameter.check(this->*f.field, f.parameter.spelled(spelling), spelling);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + ": " + e.what());
+    }
+}
 
 // Joint properties of a contact between two materials: stiffnesses by the
 // harmonic mean (equal to either when both are the same, dominated by the

@@ -61,8 +61,7 @@ BlockSystem::BlockSystem(BlockSystemSettings settings)
     : settings_(settings), collider_({std::max(0.0, settings.verletMargin), 0.0}) {
   setDamping(settings.damping);
   setGravity(settings.gravity);
-  if (std::isnan(settings.verletMargin))
-    throw std::invalid_argument("verlet_margin must be a number [m] (< 0: chosen from the blocks)");
+  kBlockSystemParameters.check("verlet_margin", settings.verletMargin, Spelling::Python);
   autoMargin_ = settings.verletMargin < 0;
   if (settings.timeStep < 0 || !std::isfinite(settings.timeStep))
     throw std::invalid_argument("time_step must be finite and > 0 [s]");

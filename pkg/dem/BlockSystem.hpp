@@ -29,11 +29,20 @@ struct BlockSystemDivergence : std::runtime_error {
   int block;
 };
 
+// The system's options users set by name (BlockEngine, BlockSystem(...)).
+inline constexpr Parameter kBlockSystemParameterList[] = {
+    Parameter::numberOf("verlet_margin", "m", -1,
+                        "collider skin; < 0: 0.1 x the mean bounding radius of the moving blocks"),
+    Parameter::choiceOf("solver", "dedicated|glpk",
+                        "overlap LP solver: 'dedicated' (vertex walk) or 'glpk' (the reference, one thread)"),
+};
+inline constexpr ParameterTable kBlockSystemParameters{"block system", kBlockSystemParameterList};
+
 struct BlockSystemSettings {
   double timeStep = 0;                                       // dt [s]; 0 = not set yet
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);    // [m/s^2]
   double damping = 0;                                        // Cundall local damping alpha [-], in [0, 1)
-  double verletMargin = -1;                                  // collider skin [m]; < 0: 0.1 x mean bounding radius of the moving blocks
+  double verletMargin = kBlockSystemParameters.at("verlet_margin").number;  // collider skin [m]; < 0: automatic
   OverlapSolver solver = OverlapSolver::Dedicated;           // Glpk: reference, single thread
 };
 

@@ -72,15 +72,11 @@ void FluidLattice::validate() const {
               " is not allowed: the relaxation time must be finite and > 0.5 "
               "(lattice viscosity (tau - 1/2)/3 must be positive)");
   for (double g : s.gravity) require(std::isfinite(g), "gravity must be finite");
-  require(std::isfinite(s.cWale) && s.cWale >= 0, "c_wale must be finite and >= 0");
-  require(std::isfinite(s.maxMach) && s.maxMach > 0 && s.maxMach <= 0.4,
-          "max_mach must lie in (0, 0.4]: beyond it the weakly compressible "
-          "lattice Boltzmann equation no longer models incompressible flow");
+  kFluidParameters.check("c_wale", s.cWale, Spelling::Python);
+  kFluidParameters.check("max_mach", s.maxMach, Spelling::Python);
+  kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, "stop_mach", Spelling::Python);
   {
-    std::ostringstream stop, density;
-    stop << "stop_mach = " << s.stopMach << " must lie in (max_mach = " << s.maxMach
-         << ", 1]: the run stops when a cell's lattice Mach number passes it";
-    require(std::isfinite(s.stopMach) && s.stopMach > s.maxMach && s.stopMach <= 1, stop.str());
+    std::ostringstream density;
     density << "divergence_density_max = " << s.densityMax << " must be finite and > 1";
     require(std::isfinite(s.densityMax) && s.densityMax > 1, density.str());
   }

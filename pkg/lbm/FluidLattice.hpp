@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pkg/lbm/Boundary.hpp"
+#include "pkg/lbm/FluidParameters.hpp"
 #include "pkg/lbm/LatticeViews.hpp"
 #include "pkg/lbm/MrtSuga.hpp"
 #include "pkg/lbm/PartialSaturation.hpp"
@@ -25,12 +26,13 @@ struct FluidSettings {
   CollisionModel collision = CollisionModel::MRT;
   double tau = 0.6;                     // relaxation time of the molecular viscosity [-]
   bool les = false;                     // WALE subgrid model on/off
-  double cWale = 0.5;                   // WALE constant Cw [-]
+  double cWale = kFluidParameters.at("c_wale").number;  // WALE constant Cw [-]
   std::array<double, 3> gravity{0, 0, 0};  // body acceleration [lattice]
   BoxBoundaries<Real> box;              // face rules, default all periodic
   MrtSuga<Real>::Rates mrtRates;        // Suga et al. 2015 defaults
-  double maxMach = 0.1;  // largest wall/inflow/initial Mach number |u| sqrt(3) accepted, warned past in a run [-]
-  double stopMach = 0.5;  // lattice Mach number that stops a run (DivergenceError) [-]
+  // largest wall/inflow/initial Mach number |u| sqrt(3) accepted, warned past in a run [-]
+  double maxMach = kFluidParameters.at("max_mach").number;
+  double stopMach = kFluidParameters.at("stop_mach").number;  // lattice Mach number that stops a run [-]
   double densityMax = 1e3;  // density [lattice] that stops a run (DivergenceError) [-]
   SolidWeighting solidWeighting = SolidWeighting::Holdych;  // moving solids' B(eps, tau)
 };

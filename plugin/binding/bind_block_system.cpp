@@ -9,8 +9,10 @@
 #include "plugin/binding/arrays.hpp"
 #include "plugin/binding/bindings.hpp"
 #include "plugin/binding/long_runs.hpp"
+#include "plugin/binding/parameters.hpp"
 
 namespace py = pybind11;
+using namespace rockscour;
 using namespace rockscour::dem;
 using rockscour::binding::RunGuard;
 using rockscour::binding::toArray;
@@ -33,9 +35,25 @@ py::array_t<double> quaternionsToArray(const std::vector<Eigen::Quaterniond>& q)
 }
 
 OverlapSolver solverNamed(const std::string& name) {
-  if (name == "dedicated") return OverlapSolver::Dedicated;
-  if (name == "glpk") return OverlapSolver::Glpk;
-  throw std::invalid_argument("solver = '" + name + "' must be 'dedicated' or 'glpk'");
+  kBlockSystemParameters.at("solver").choiceIndex(name, "solver");  // refuses other names
+  return name == "glpk" ? OverlapSolver::Glpk : OverlapSolver::Dedicated;
+}
+
+// A material from keywords of the block-material table (snake_case), the
+// others at their declared defaults.
+BlockMaterial materialFrom(const py::kwargs& kw, const std::string& owner) {
+  ParameterValues values(kBlockMaterialParameters, Spelling::Python);
+  binding::setValues(values, kw, owner);
+  BlockMaterial m;
+  for (const BlockMaterialField& f : kBlockMaterialFields) m.*f.field = values.number(f.parameter.name);
+  return m;
+}
+
+std::string materialHelp(const std::string& before, const std::string& after) {
+  std::string help = before;
+  for (const Parameter& p : kBlockMaterialParameters)
+    help += std::string(p.name) + " [" + (*p.unit ? p.unit : "-") + "] (" + p.doc + "; " + p.limits(Spelling::Python) + "), ";
+  return help + after;
 }
 
 void checkBlock(const BlockSystem& s, int b) {
@@ -74,32 +92,26 @@ void bindBlockSystem(py::module_& m) {
              return sys;
            }),
            py::arg("time_step") = 0.0, py::arg("gravity") = Eigen::Vector3d(0, 0, -9.81), py::arg("damping") = 0.0,
-           py::arg("verlet_margin") = -1.0, py::arg("solver") = "dedicated",
+           py::arg("verlet_margin") = kBlockSystemParameters.at("verlet_margin").number,
+           py::arg("solver") = kBlockSystemParameters.at("solver").choice(0),
            "time_step [s] (0: set later, after the blocks); gravity [m/s^2]; damping: Cundall alpha in [0, 1); "
            "verlet_margin: collider skin [m] (< 0: 0.1 x mean bounding radius of the moving blocks); solver: 'dedicated' or 'glpk' "
            "(reference, one thread).")
       .def("add_shape", whenIdle("BlockSystem.add_shape", &BlockSystem::addShape), py::arg("block"),
            "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes.")
       .def("add_material",
-           [](BlockSystem& s, double density, double kn, double ks, double phi, double c, double t, double zeta) {
+           [](BlockSystem& s, const py::kwargs& kw) {
              RunGuard::requireIdle(&s, "BlockSystem.add_material");
-             return s.addMaterial({density, kn, ks, phi, c, t, zeta});
+             return s.addMaterial(materialFrom(kw, "BlockSystem.add_material"));
            },
-           py::arg("density") = 2600.0, py::arg("normal_stiffness") = 1e10, py::arg("shear_stiffness") = 1e10,
-           py::arg("friction_angle") = 0.5235987755982988, py::arg("cohesion") = 0.0,
-           py::arg("tensile_strength") = 0.0, py::arg("normal_damping") = 0.0,
-           "density [kg/m^3]; normal_stiffness, shear_stiffness: joint stiffness per unit contact area [Pa/m]; "
-           "friction_angle [rad]; cohesion [Pa] and tensile_strength [Pa] of bonded joints; normal_damping: normal dashpot as a fraction "
-           "of critical damping (0..1). Returns the material index.")
+           materialHelp("Keywords (any, the others at their defaults): ", "Returns the material index.").c_str())
       .def("set_material",
-           [](BlockSystem& s, int index, double density, double kn, double ks, double phi, double c, double t, double zeta) {
+           [](BlockSystem& s, int index, const py::kwargs& kw) {
              RunGuard::requireIdle(&s, "BlockSystem.set_material");
-             s.setMaterial(index, {density, kn, ks, phi, c, t, zeta});
+             s.setMaterial(index, materialFrom(kw, "BlockSystem.set_material"));
            },
-           py::arg("index"), py::arg("density") = 2600.0, py::arg("normal_stiffness") = 1e10, py::arg("shear_stiffness") = 1e10,
-           py::arg("friction_angle") = 0.5235987755982988, py::arg("cohesion") = 0.0,
-           py::arg("tensile_strength") = 0.0, py::arg("normal_damping") = 0.0,
-           "Replace material `index` (same arguments as add_material); blocks keep their masses.")
+           py::arg("index"),
+           materialHelp("Replace material `index`; keywords as add_material: ", "Blocks keep their masses.").c_str())
       .def("add_block",
            [](BlockSystem& s, int shape, int material, const Eigen::Vector3d& x, const Eigen::Vector4d& q,
               const Eigen::Vector3d& v, const Eigen::Vector3d& w, bool fixed) {

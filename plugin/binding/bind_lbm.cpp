@@ -8,9 +8,11 @@
 
 #include "pkg/lbm/FluidLattice.hpp"
 #include "pkg/lbm/FluidOutput.hpp"
+#include "pkg/lbm/FluidSetup.hpp"
 #include "pkg/lbm/LatticeUnits.hpp"
 #include "plugin/binding/bindings.hpp"
 #include "plugin/binding/long_runs.hpp"
+#include "plugin/binding/parameters.hpp"
 
 namespace py = pybind11;
 using namespace rockscour;
@@ -279,8 +281,34 @@ void bindLbm(py::module_& m) {
           return makeLatticeUnits(p);
         },
         py::arg("dx"), py::arg("nu"), py::arg("rho"), py::arg("dt") = py::none(),
-        py::arg("u_lattice") = py::none(), py::arg("u_ref") = py::none(), py::arg("max_mach") = 0.1,
+        py::arg("u_lattice") = py::none(), py::arg("u_ref") = py::none(),
+        py::arg("max_mach") = kFluidParameters.at("max_mach").number,
         "Lattice units from dx [m], nu [m^2/s], rho [kg/m^3] and dt [s] or u_lattice with u_ref [m/s].");
+
+  py::class_<PhysicalFace>(m, "PhysicalFace", "Rule of one box face in SI units (Fluid's boundaries).")
+      .def(py::init([](FaceType t, std::array<double, 3> v, double p) { return PhysicalFace{t, v, p}; }),
+           py::arg("type") = FaceType::Periodic, py::arg("velocity") = std::array<double, 3>{0, 0, 0},
+           py::arg("pressure") = 0.0)
+      .def_readonly("type", &PhysicalFace::type)
+      .def_readonly("velocity", &PhysicalFace::velocity, "[m/s]")
+      .def_readonly("pressure", &PhysicalFace::pressure, "[Pa] relative to the reference pressure");
+  py::class_<FluidSetup>(m, "FluidSetup", "Lattice units and settings of a fluid given in SI units.")
+      .def_readonly("units", &FluidSetup::units)
+      .def_readonly("settings", &FluidSetup::settings)
+      .def_readonly("origin", &FluidSetup::origin, "the grid's lower corner [m]");
+  m.def("fluid_setup",
+        [](const py::dict& values, const std::vector<PhysicalFace>& faces, const std::string& spelling,
+           const std::string& owner) {
+          ParameterValues v(kFluidParameters, spelling == "engine" ? Spelling::Engine : Spelling::Python);
+          setValues(v, values, owner);
+          if (faces.size() != numFaces) throw std::invalid_argument("faces: one PhysicalFace per face, six");
+          PhysicalFaces rules;
+          std::copy(faces.begin(), faces.end(), rules.begin());
+          return makeFluidSetup(v, rules);
+        },
+        py::arg("values"), py::arg("faces"), py::arg("spelling") = "python", py::arg("owner") = "Fluid",
+        "A fluid's lattice units and settings from its parameters (the 'fluid' table; SI units), keyed as "
+        "`spelling` ('python' or 'engine') spells them, and its six face rules (x-, x+, y-, y+, z-, z+).");
 
   py::class_<VtkImageSeries>(m, "VtkImageSeries", "ParaView .vti files plus a .pvd time series.")
       .def(py::init<std::string, std::string>(), py::arg("directory"), py::arg("basename") = "fluid")

@@ -77,6 +77,7 @@ PYBIND11_MODULE(_core, m) {
   }, py::arg("array_bytes") = 512e6, py::arg("repeats") = 10,
   "STREAM-like copy bandwidth [bytes/s] (read + write) of the default execution space.");
   rockscour::binding::bindLbm(m);
+  rockscour::binding::bindParameters(m);
   rockscour::binding::bindDem(m);
   rockscour::binding::bindCollider(m);
   rockscour::binding::bindContactLp(m);

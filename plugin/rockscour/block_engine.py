@@ -15,18 +15,13 @@ import yade.wrapper as _yw
 from . import _core
 from .blocks import quaternion_product, rotate
 from .yade_blocks import BlockMat
-from .yade_engine import Attribute, EngineError, PluginEngine, documented, finiteNumber, oneOf
+from .yade_engine import EngineError, PluginEngine, declared, documented
 
 O = _yw.Omega()
 
 
-def _mask(name, value):
-    if int(value) != value or value < 0:
-        raise ValueError(f"{name} = {value!r} must be an integer >= 0 (0: every block body)")
-    return int(value)
-
-
 @documented
+@declared("block_system", "block_engine")
 class BlockEngine(PluginEngine):
     """Contacts of polyhedral rock blocks: the CGRID collider (Williams et
     al. 2003), contact by linear programming with the normal from the
@@ -55,12 +50,6 @@ class BlockEngine(PluginEngine):
     contact list at the next run (contact history is lost)."""
 
     addsForces = True
-    verletMargin = Attribute(-1.0, "collider skin; < 0: 0.1 x the mean bounding radius of the moving blocks",
-                             "m", finiteNumber)
-    solver = Attribute("dedicated", "overlap LP solver: 'dedicated' (vertex walk) or 'glpk' (the reference, "
-                       "one thread)", "", oneOf("dedicated", "glpk"))
-    mask = Attribute(0, "bodies handled: those with (b.mask & mask) != 0; 0: every block body", "", _mask)
-
     def __init__(self, **kw):
         PluginEngine.__init__(self, **kw)
         self._reset()
@@ -264,7 +253,7 @@ class BlockEngine(PluginEngine):
 
     def _materialIndex(self, mat):
         if id(mat) not in self._materials:
-            parameters = mat.coreParameters()
+            parameters = mat.parameters()
             self._materials[id(mat)] = (self._system.add_material(**parameters), mat, parameters)
         return self._materials[id(mat)][0]
 
@@ -272,7 +261,7 @@ class BlockEngine(PluginEngine):
         """A BlockMat changed since the last run: the joints use its new values."""
         for key, (index, mat, parameters) in self._materials.items():
             if mat.parameters() != parameters:
-                now = mat.coreParameters()
+                now = mat.parameters()
                 self._system.set_material(index, **now)
                 self._materials[key] = (index, mat, now)
                 self._dt = None

@@ -5,7 +5,6 @@ The fluid lives on a regular grid of ``shape = (nx, ny, nz)`` cells of size
 Arrays returned to Python have shape ``(nz, ny, nx)`` (vectors ``(3, nz, ny, nx)``),
 x varying fastest, matching the ParaView files.
 """
-import math
 import numbers
 import os
 
@@ -33,115 +32,109 @@ def whole_number(value, name):
         raise ValueError(f"{name} = {value!r} must be a whole number >= 0")
     return int(value)
 
+def _physical_faces(boundaries):
+    """The six face rules (x-, x+, y-, y+, z-, z+) in SI units from the
+    ``boundaries`` dict; refusals start with the parameter's name."""
+    faces = [_core.PhysicalFace()] * len(FACES)
+    if boundaries is None:
+        return faces
+    if not isinstance(boundaries, dict):
+        raise ValueError(f"boundaries = {boundaries!r} must be a dict face -> rule, e.g. {{'z-': 'no_slip'}}")
+    for face, rule in boundaries.items():
+        if face not in FACES:
+            raise ValueError(f"boundaries: unknown face {face!r}; faces are {FACES}")
+        faces[FACES.index(face)] = _face_rule(face, rule)
+    return faces
+
+
+def _face_rule(face, rule):
+    try:
+        return _parse_face_rule(face, rule)
+    except (IndexError, TypeError, ValueError) as e:
+        if isinstance(e, ValueError) and str(e).startswith(f"boundaries: face {face}"):
+            raise
+        raise ValueError(f"boundaries: face {face}: rule {rule!r} is not a rule name or (name, value) "
+                         f"with the value the rule needs ({e})") from None
+
+
+def _parse_face_rule(face, rule):
+    where = f"boundaries: face {face}"
+    if isinstance(rule, str):
+        name, value = rule, None
+    elif len(rule) == 2:
+        name, value = rule
+    else:
+        raise ValueError(f"{where}: rule {rule!r} must be a name or (name, value)")
+    if name not in _FACE_TYPES:
+        raise ValueError(f"{where}: unknown rule {name!r}; rules are {sorted(_FACE_TYPES)}")
+    if name in ("moving_wall", "velocity_inlet"):
+        if value is None or len(value) != 3:
+            raise ValueError(f"{where}: {name} needs a velocity (ux, uy, uz) [m/s]")
+        return _core.PhysicalFace(_FACE_TYPES[name], velocity=tuple(float(v) for v in value))
+    if name == "pressure_outlet":
+        if value is None:
+            raise ValueError(f"{where}: pressure_outlet needs a pressure [Pa]")
+        return _core.PhysicalFace(_FACE_TYPES[name], pressure=float(value))
+    if value is not None:
+        raise ValueError(f"{where}: {name} takes no value")
+    return _core.PhysicalFace(_FACE_TYPES[name])
+
+
+def parameter_help(model, spelling="python"):
+    """The declared parameters of ``model`` (see ``_core.parameters``), one
+    entry each: name(=default) [unit], the doc line and the limits."""
+    lines = []
+    for p in _core.parameters(model):
+        unit = f" [{p.unit}]" if p.unit else ""
+        limits = p.limits(spelling)
+        limits = f"; {limits}" if p.kind in ("number", "whole") and limits != "a number" else ""
+        doc = _core.parameter_doc(model, p.name, spelling)
+        lines.append(f"      {p.spelled(spelling)}(={p.default_text}){unit}\n          {doc}{limits}")
+    return "\n".join(lines)
+
+
+def _signature(model, positional):
+    """The call signature of a front end of ``model``: ``positional`` first, the rest keyword-only."""
+    import inspect
+    parameters = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    for p in _core.parameters(model):
+        kind = inspect.Parameter.POSITIONAL_OR_KEYWORD if p.name in positional else inspect.Parameter.KEYWORD_ONLY
+        default = inspect.Parameter.empty if p.name == positional[0] else p.default
+        parameters.append(inspect.Parameter(p.name, kind, default=default))
+    return inspect.Signature(parameters)
+
+
 class Fluid:
     """A 3-D lattice Boltzmann fluid (D3Q27, MRT of Suga et al. 2015 or BGK).
 
-    Parameters (SI units):
-      shape       (nx, ny, nz) number of cells.
-      dx          cell size [m].
-      nu          kinematic viscosity [m^2/s], default 1e-6 (water at 20 C).
-      rho         density [kg/m^3], default 1000.
-      dt          time step [s]; or give ``u_lattice`` and ``u_ref``: the lattice
-                  velocity (e.g. 0.05) that the physical velocity ``u_ref`` [m/s]
-                  maps to, which sets dt = u_lattice dx / u_ref.
-      collision   'mrt' (default) or 'bgk'.
-      les         WALE subgrid model on (default off); ``c_wale`` its constant (0.5).
-      gravity     body acceleration vector [m/s^2], any direction.
-      boundaries  dict face -> rule, faces 'x-', 'x+', 'y-', 'y+', 'z-', 'z+'
-                  (missing faces are periodic). Rules: 'periodic', 'no_slip',
-                  'free_slip', ('moving_wall', (ux, uy, uz) [m/s]),
-                  ('velocity_inlet', (ux, uy, uz) [m/s]),
-                  ('pressure_outlet', p [Pa] relative to the reference pressure).
-      max_mach    largest lattice Mach number accepted in the settings (default 0.1, at
-                  most 0.4); a run warns (MachWarning) once when a cell passes it.
-      stop_mach   lattice Mach number of a cell that stops a run with DivergenceError
-                  (default 0.5, in (max_mach, 1]).
-      solid_weighting  weight B of moving solids in partly covered cells: 'holdych'
-                  (default, B = eps (tau - 1/2) / ((1 - eps) + tau - 1/2)) or 'linear'
-                  (B = eps), for tau close to 1/2 where Holdych's B vanishes unless eps = 1.
-      origin      position of the grid's lower corner [m].
-    """
+    Cell (i, j, k) has its centre at origin + (i + 1/2, j + 1/2, k + 1/2) dx. A
+    run warns (MachWarning) once when a cell passes max_mach and stops with
+    DivergenceError past stop_mach. Parameters (SI units; declared once, in
+    pkg/lbm/FluidParameters.hpp):
 
-    def __init__(self, shape, dx, nu=1e-6, rho=1000.0, dt=None, u_lattice=None, u_ref=None,
-                 collision="mrt", les=False, c_wale=0.5, gravity=(0.0, 0.0, 0.0),
-                 boundaries=None, max_mach=0.1, stop_mach=0.5, origin=(0.0, 0.0, 0.0), solid_weighting="holdych"):
-        if isinstance(shape, (str, bytes)) or len(shape) != 3 or not all(
-                isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1 for n in shape):
-            raise ValueError(f"shape must be three whole, positive cell counts (nx, ny, nz), got {shape!r}")
-        shape = tuple(int(n) for n in shape)
-        try:
-            origin_m = tuple(float(o) for o in origin)
-        except (TypeError, ValueError):
-            origin_m = ()
-        if len(origin_m) != 3 or not all(math.isfinite(o) for o in origin_m):
-            raise ValueError(f"origin must be three finite coordinates [m], got {origin!r}")
-        self.units = _core.lattice_units(dx=dx, nu=nu, rho=rho, dt=dt, u_lattice=u_lattice,
-                                         u_ref=u_ref, max_mach=max_mach)
-        if collision not in ("mrt", "bgk"):
-            raise ValueError(f"collision must be 'mrt' or 'bgk', got {collision!r}")
-        s = _core.FluidSettings()
-        s.shape = list(shape)
-        s.collision = getattr(_core.CollisionModel, collision)
-        s.tau = self.units.tau
-        s.les = bool(les)
-        s.c_wale = float(c_wale)
-        s.max_mach = float(max_mach)
-        if isinstance(stop_mach, bool) or not isinstance(stop_mach, numbers.Real):
-            raise ValueError(f"stop_mach = {stop_mach!r} must be a number in (max_mach, 1]")
-        s.stop_mach = float(stop_mach)
-        if solid_weighting not in ("holdych", "linear"):
-            raise ValueError(f"solid_weighting must be 'holdych' or 'linear', got {solid_weighting!r}")
-        s.solid_weighting = getattr(_core.SolidWeighting, solid_weighting)
-        s.gravity = self._lattice_acceleration(gravity)
-        for face, rule in (boundaries or {}).items():
-            if face not in FACES:
-                raise ValueError(f"unknown face {face!r}; faces are {FACES}")
-            s.set_face(FACES.index(face), self._face_rule(face, rule))
-        self.settings = s
-        self.lattice = _core.FluidLattice(s)
-        self.origin = origin_m
+"""
 
+    def __init__(self, shape, dx=None, **parameters):
+        given = dict(parameters, shape=shape)
+        if dx is not None:
+            given["dx"] = dx
+        self._build(given, "python", "Fluid")
+
+    @classmethod
+    def from_parameters(cls, values, spelling="python", owner="Fluid"):
+        """A Fluid from a dict of its parameters keyed as ``spelling`` ('python':
+        snake_case, 'engine': YADE camelCase) spells them; refusals name them so."""
+        fluid = cls.__new__(cls)
+        fluid._build(dict(values), spelling, owner)
+        return fluid
+
+    def _build(self, values, spelling, owner):
+        boundaries = values.pop("boundaries", None)
+        setup = _core.fluid_setup(values, _physical_faces(boundaries), spelling, owner)
+        self.units, self.settings, self.origin = setup.units, setup.settings, tuple(setup.origin)
+        self.lattice = _core.FluidLattice(setup.settings)
         self._series = {}          # ParaView series: (folder, basename) -> [series, step of its last file]
         self._series_key = None    # the one written last
-
-    # -- set-up ---------------------------------------------------------
-    def _lattice_acceleration(self, g):
-        g = [float(v) for v in g]
-        if len(g) != 3 or not all(math.isfinite(v) for v in g):
-            raise ValueError(f"gravity must be three finite numbers [m/s^2], got {g}")
-        return [v / self.units.acceleration for v in g]
-
-    def _face_rule(self, face, rule):
-        try:
-            return self._parse_face_rule(face, rule)
-        except (IndexError, TypeError, ValueError) as e:
-            if isinstance(e, ValueError) and str(e).startswith(f"boundary of face {face}"):
-                raise
-            raise ValueError(f"boundary of face {face}: rule {rule!r} is not a rule name or (name, value) "
-                             f"with the value the rule needs ({e})") from None
-
-    def _parse_face_rule(self, face, rule):
-        if isinstance(rule, str):
-            name, value = rule, None
-        elif len(rule) == 2:
-            name, value = rule
-        else:
-            raise ValueError(f"boundary of face {face}: rule {rule!r} must be a name or (name, value)")
-        if name not in _FACE_TYPES:
-            raise ValueError(f"boundary of face {face}: unknown rule {name!r}; "
-                             f"rules are {sorted(_FACE_TYPES)}")
-        velocity, density = (0.0, 0.0, 0.0), 1.0
-        if name in ("moving_wall", "velocity_inlet"):
-            if value is None or len(value) != 3:
-                raise ValueError(f"boundary of face {face}: {name} needs a velocity (ux, uy, uz) [m/s]")
-            velocity = tuple(float(v) / self.units.velocity for v in value)
-        elif name == "pressure_outlet":
-            if value is None:
-                raise ValueError(f"boundary of face {face}: pressure_outlet needs a pressure [Pa]")
-            density = float(self.units.density_of_pressure(float(value)))
-        elif value is not None:
-            raise ValueError(f"boundary of face {face}: {name} takes no value")
-        return _core.FaceRule(_FACE_TYPES[name], velocity, density)
 
     @property
     def shape(self):
@@ -255,3 +248,7 @@ class Fluid:
     def mass(self):
         """Fluid mass in the grid [kg]."""
         return self.lattice.total_mass() * self.units.rho * self.units.dx ** 3
+
+
+Fluid.__doc__ += parameter_help("fluid", "python") + "\n"
+Fluid.__init__.__signature__ = _signature("fluid", positional=("shape", "dx"))

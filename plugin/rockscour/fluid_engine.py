@@ -8,7 +8,6 @@ writes ParaView files when asked, and refuses a scene where a moving rock
 block has left the fluid grid.
 """
 import math
-import re
 
 import numpy as np
 import yade.wrapper as _yw
@@ -17,16 +16,9 @@ from . import _core
 from .block_engine import BlockEngine
 from .fluid import Fluid
 from .yade_coupling import CoupledBodies
-from .yade_engine import (Attribute, EngineError, PluginEngine, attributes, documented, nonNegativeNumber,
-                          oneOf, positiveNumber)
+from .yade_engine import EngineError, PluginEngine, attributes, declared, documented
 
 O = _yw.Omega()
-
-# Fluid's parameter names (as its messages spell them) -> the engine's attributes.
-_ENGINE_NAMES = {"dt": "fluidDt", "u_lattice": "uLattice", "u_ref": "uRef", "max_mach": "maxMach",
-                 "stop_mach": "stopMach",
-                 "c_wale": "cWale", "solid_weighting": "solidWeighting"}
-_NAME_PATTERN = re.compile(r"\b(" + "|".join(_ENGINE_NAMES) + r")\b")
 
 # Attributes that may change once the fluid exists (they steer output, or act per exchange).
 _OUTPUT_ATTRIBUTES = ("vtkDir", "vtkPeriod", "buoyancy")
@@ -36,57 +28,8 @@ _OUTPUT_ATTRIBUTES = ("vtkDir", "vtkPeriod", "buoyancy")
 _STEP_SLACK = 1e-9
 
 
-def _cells(name, value):
-    cells = tuple(value)
-    if len(cells) != 3 or any(int(n) != n or n < 1 for n in cells):
-        raise ValueError(f"{name} = {value!r} must be three whole numbers of cells >= 1, (nx, ny, nz)")
-    return tuple(int(n) for n in cells)
-
-
-def _vector(name, value):
-    vector = tuple(float(v) for v in value)
-    if len(vector) != 3 or not all(math.isfinite(v) for v in vector):
-        raise ValueError(f"{name} = {value!r} must be three finite numbers")
-    return vector
-
-
-def _optionalPositive(name, value):
-    return None if value is None else positiveNumber(name, value)
-
-
-def _flag(name, value):
-    if value not in (True, False):
-        raise ValueError(f"{name} = {value!r} must be True or False")
-    return bool(value)
-
-
-def _faceRules(name, value):
-    if value is None:
-        return None
-    if not isinstance(value, dict):
-        raise ValueError(f"{name} = {value!r} must be a dict face -> rule, e.g. {{'z-': 'no_slip'}}")
-    return dict(value)  # a copy: the dict the user keeps may change without touching the fluid
-
-
-def _subsamples(name, value):
-    if int(value) != value or not 1 <= value <= 64:
-        raise ValueError(f"{name} = {value!r} must be a whole number in 1..64 (chords per cell and axis)")
-    return int(value)
-
-
-def _mask(name, value):
-    if int(value) != value or value < 0:
-        raise ValueError(f"{name} = {value!r} must be a whole number >= 0 (a bit mask; 0: all bodies)")
-    return int(value)
-
-
-def _directory(name, value):
-    if not isinstance(value, str):
-        raise ValueError(f"{name} = {value!r} must be a directory path (a str; '' = no output)")
-    return value
-
-
 @documented
+@declared("fluid", "coupling", "fluid_engine")
 class FluidEngine(PluginEngine):
     """The D3Q27 lattice Boltzmann fluid (:class:`rockscour.Fluid`, MRT of
     Suga et al. 2015 or BGK, optional WALE LES) on a regular grid of
@@ -144,44 +87,6 @@ class FluidEngine(PluginEngine):
     fluid that carries no gravity itself (refused if it does). A body whose
     surface moves faster than ``maxMach`` allows is refused at the exchange,
     naming it."""
-
-    shape = Attribute(None, "grid size (nx, ny, nz); required", "cells", _cells)
-    dx = Attribute(None, "cell size; required", "m", positiveNumber)
-    origin = Attribute((0.0, 0.0, 0.0), "position of the grid's lower corner", "m", _vector)
-    nu = Attribute(1e-6, "kinematic viscosity (1e-6: water at 20 C)", "m^2/s", positiveNumber)
-    rho = Attribute(1000.0, "density", "kg/m^3", positiveNumber)
-    fluidDt = Attribute(None, "lattice Boltzmann time step; None: chosen by uLattice and uRef", "s",
-                        _optionalPositive)
-    uLattice = Attribute(None, "lattice velocity (e.g. 0.05) that uRef stands for, which sets "
-                         "fluidDt = uLattice dx / uRef; only without fluidDt", "", _optionalPositive)
-    uRef = Attribute(None, "physical reference velocity: with uLattice it sets fluidDt; with fluidDt its "
-                     "lattice Mach number is checked against maxMach", "m/s", _optionalPositive)
-    collision = Attribute("mrt", "collision model: 'mrt' (Suga et al. 2015) or 'bgk'", "", oneOf("mrt", "bgk"))
-    les = Attribute(False, "WALE subgrid (LES) model on", "", _flag)
-    cWale = Attribute(0.5, "WALE constant (les=True only)", "", nonNegativeNumber)
-    gravity = Attribute((0.0, 0.0, 0.0), "body acceleration of the fluid, any direction", "m/s^2", _vector)
-    boundaries = Attribute(None, "dict face -> rule, faces 'x-', 'x+', 'y-', 'y+', 'z-', 'z+' (missing "
-                           "faces, or None: periodic); rules 'periodic', 'no_slip', 'free_slip', "
-                           "('moving_wall', (ux, uy, uz) [m/s]), ('velocity_inlet', (ux, uy, uz) [m/s]), "
-                           "('pressure_outlet', p [Pa])", "", _faceRules)
-    maxMach = Attribute(0.1, "largest lattice Mach number accepted in the settings (at most 0.4); a run warns "
-                        "(MachWarning) once when a cell passes it", "", positiveNumber)
-    stopMach = Attribute(0.5, "lattice Mach number of a cell that stops the run (DivergenceError), in "
-                         "(maxMach, 1]", "", positiveNumber)
-    coupling = Attribute(True, "couple the blocks of the BlockEngines and YADE's spheres to the fluid", "", _flag)
-    couplingMask = Attribute(0, "with coupling: couple only bodies whose mask shares a bit with it; 0: all", "",
-                             _mask)
-    solidWeighting = Attribute("holdych", "weight B of the bodies in partly covered cells: 'holdych' "
-                               "(B = eps (tau - 1/2) / ((1 - eps) + tau - 1/2)) or 'linear' (B = eps; for tau "
-                               "near 1/2, where Holdych's B vanishes unless eps = 1)", "",
-                               oneOf("holdych", "linear"))
-    subsamples = Attribute(4, "chords per cell and axis integrating a body's solid fraction of the cells", "",
-                           _subsamples)
-    buoyancy = Attribute(False, "add Archimedes' force -rho V g (NewtonIntegrator.gravity) to each coupled body; "
-                         "for a fluid without gravity", "", _flag)
-    vtkDir = Attribute("", "directory of the ParaView output; '': no output", "", _directory)
-    vtkPeriod = Attribute(0.0, "interval of the ParaView output in simulated time; 0: no output", "s",
-                          nonNegativeNumber)
 
     def __init__(self, **kw):
         PluginEngine.__init__(self, **kw)
@@ -260,26 +165,17 @@ class FluidEngine(PluginEngine):
 
     # -- building the fluid ------------------------------------------------
     def _build(self):
-        for required in ("shape", "dx"):
-            if getattr(self, required) is None:
-                raise EngineError(f"{self.name}.{required} is not set: give the grid as shape=(nx, ny, nz) "
-                                  f"cells and dx [m], e.g. FluidEngine(shape=(32, 32, 32), dx=1e-3, ...)")
-        values = {name: getattr(self, name) for name in attributes(type(self))
-                  if name not in _OUTPUT_ATTRIBUTES}
+        fluidNames = [p.spelled("engine") for p in _core.parameters("fluid")]
+        given = {name: value for name, value in self.__dict__.items() if name in fluidNames}
         try:
-            fluid = Fluid(shape=values["shape"], dx=values["dx"], origin=values["origin"], nu=values["nu"],
-                          rho=values["rho"], dt=values["fluidDt"], u_lattice=values["uLattice"],
-                          u_ref=values["uRef"], collision=values["collision"], les=values["les"],
-                          c_wale=values["cWale"], gravity=values["gravity"], boundaries=values["boundaries"],
-                          max_mach=values["maxMach"], stop_mach=values["stopMach"], solid_weighting=values["solidWeighting"])
+            fluid = Fluid.from_parameters(given, spelling="engine", owner=self.name)
         except (ValueError, TypeError, RuntimeError) as e:
-            message = _NAME_PATTERN.sub(lambda m: _ENGINE_NAMES[m.group(1)], str(e))
-            if re.search(r"\bfaces?\b", message):
-                message = f"boundaries: {message}"
-            raise EngineError(f"{self.name} cannot build its fluid: {message}") from None
-        self._fluid, self._builtFrom = fluid, values
-        if values["coupling"]:
-            self._bodies = CoupledBodies(fluid, values["subsamples"], values["couplingMask"])
+            raise EngineError(f"{self.name} cannot build its fluid: {e}") from None
+        self._fluid = fluid
+        self._builtFrom = {name: getattr(self, name) for name in attributes(type(self))
+                           if name not in _OUTPUT_ATTRIBUTES}
+        if self.coupling:
+            self._bodies = CoupledBodies(fluid, self.subsamples, self.couplingMask)
 
     # -- one run in the scene loop -----------------------------------------
     def _run(self):

@@ -6,7 +6,6 @@ its mass and inertia, and a :class:`BlockMat` carrying the joint law's
 parameters. :class:`~rockscour.block_engine.BlockEngine` gives such bodies
 their contacts; NewtonIntegrator moves them.
 """
-import math
 
 import numpy as np
 import yade.utils as _yu
@@ -15,12 +14,13 @@ from yade.minieigenHP import Vector3
 
 from . import _core
 from .blocks import box, box_wall_slabs, plane_slab
-from .yade_engine import Attribute, documented, finiteNumber, setAttributes
+from .yade_engine import declared, documented, setAttributes
 
 O = _yw.Omega()
 
 
 @documented
+@declared("block_material", leave=("density",))
 class BlockMat(_yw.Material):
     """Material of polyhedral rock blocks: the joint law of Hart, Cundall &
     Lemos (1988) as in 3DEC. Joint stiffnesses are per unit contact area;
@@ -28,41 +28,21 @@ class BlockMat(_yw.Material):
     bonded (BlockEngine.bondContacts()) and lost at its first failure. Two
     materials in contact combine stiffnesses by the harmonic mean and
     strengths by the weaker side. ``density`` [kg/m^3] is YADE's Material
-    attribute (default here 2600)."""
+    attribute (default here the block material's, 2600)."""
 
-    normalStiffness = Attribute(1e10, "joint normal stiffness jkn, per unit contact area", "Pa/m", finiteNumber)
-    shearStiffness = Attribute(1e10, "joint shear stiffness jks, per unit contact area", "Pa/m", finiteNumber)
-    frictionAngle = Attribute(math.radians(30), "joint friction angle phi", "rad", finiteNumber)
-    cohesion = Attribute(0.0, "cohesion c of bonded joints: shear strength at zero normal stress", "Pa", finiteNumber)
-    tensileStrength = Attribute(0.0, "tensile strength T of bonded joints", "Pa", finiteNumber)
-    normalDamping = Attribute(0.0, "normal dashpot as a fraction of critical damping (0: elastic impacts)",
-                              "-", finiteNumber)
-
-    _CORE_NAMES = {"density": "density", "normal_stiffness": "normalStiffness",
-                   "shear_stiffness": "shearStiffness", "friction_angle": "frictionAngle",
-                   "cohesion": "cohesion", "tensile_strength": "tensileStrength",
-                   "normal_damping": "normalDamping"}
-
-    def __init__(self, density=2600.0, label="", **kw):
-        _yw.Material.__init__(self, density=float(density), label=label)
+    def __init__(self, density=None, label="", **kw):
+        density = _DENSITY.default if density is None else density
+        density = _core.check_parameter("block_material", "density", density, "BlockMat.density", "engine")
+        _yw.Material.__init__(self, density=density, label=label)
         setAttributes(self, kw)
-        self.coreParameters()  # refuses bad values now, not at the first step
 
     def parameters(self):
-        """Keyword arguments of BlockSystem.add_material (not checked)."""
-        return {core: getattr(self, mine) for core, mine in self._CORE_NAMES.items()}
+        """Keyword arguments of BlockSystem.add_material (snake_case, as the core's table names them)."""
+        return {p.name: self.density if p.name == "density" else getattr(self, p.spelled("engine"))
+                for p in _core.parameters("block_material")}
 
-    def coreParameters(self):
-        """:meth:`parameters`, checked: ValueError names the attribute and its limit."""
-        p = self.parameters()
-        try:
-            _core.BlockSystem().add_material(**p)
-        except ValueError as e:
-            message = str(e).split(": ", 1)[-1]
-            for core, mine in self._CORE_NAMES.items():
-                message = message.replace(core, mine)
-            raise ValueError(f"BlockMat {self.label!r}: {message}") from None
-        return p
+
+_DENSITY = next(p for p in _core.parameters("block_material") if p.name == "density")
 
 
 def defaultBlockMat():

@@ -8,7 +8,6 @@ calls back into the engine through a registry keyed by a unique string.
 Attributes are :class:`Attribute` descriptors: a unit, a default and a
 check, listed in the class help in YADE's ``name(=default)`` style.
 """
-import math
 import uuid
 import weakref
 
@@ -29,11 +28,12 @@ class EngineError(RuntimeError):
 class Attribute:
     """A documented engine or material attribute: ``doc``, ``unit``,
     ``default``; ``check(name, value)`` returns the value to store or raises
-    ValueError naming the limit."""
+    ValueError naming the limit. Made by :func:`declared` from the core's
+    parameter tables, so each is declared once, in C++."""
 
-    def __init__(self, default, doc, unit="", check=None):
+    def __init__(self, default, doc, unit="", check=None, limits=""):
         self.default, self.unit, self.check = default, unit, check
-        self.__doc__ = f"{doc}{f' [{unit}]' if unit else ''} (default {default!r})"
+        self.__doc__ = f"{doc}{f' [{unit}]' if unit else ''}{f'; {limits}' if limits else ''} (default {default!r})"
 
     def __set_name__(self, owner, name):
         self.name = name
@@ -50,6 +50,30 @@ class Attribute:
         changed = getattr(obj, "_attributeChanged", None)
         if changed is not None:
             changed(self.name)
+
+
+def declared(*models, leave=()):
+    """Class decorator: one Attribute per parameter of the core's tables
+    ``models`` (pkg/common/Parameter.hpp), named in YADE's camelCase, with the
+    table's default, unit, doc line and limits, checked by the core. ``leave``:
+    parameters the class has otherwise (a YADE attribute)."""
+    def declare(cls):
+        for model in models:
+            for p in _core.parameters(model):
+                if p.name in leave:
+                    continue
+                name = p.spelled("engine")
+                limits = p.limits("engine") if p.kind in ("number", "whole") else ""
+                doc = _core.parameter_doc(model, p.name, "engine")
+
+                def check(spelled, value, model=model, parameter=p.name):
+                    return _core.check_parameter(model, parameter, value, spelled, "engine")
+
+                attribute = Attribute(p.default, doc, p.unit, check, "" if limits == "a number" else limits)
+                attribute.__set_name__(cls, name)
+                setattr(cls, name, attribute)
+        return cls
+    return declare
 
 
 def attributes(cls):
@@ -75,36 +99,6 @@ def setAttributes(obj, kw):
             raise TypeError(f"{type(obj).__name__} has no attribute {name!r}; its attributes are "
                             f"{', '.join(sorted(known))} (and YADE's label, dead, iterPeriod)")
         setattr(obj, name, value)
-
-
-# Checks usable as Attribute(check=...).
-def finiteNumber(name, value):
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} = {value} must be a finite number")
-    return value
-
-
-def positiveNumber(name, value):
-    value = float(value)
-    if not value > 0 or value == float("inf"):
-        raise ValueError(f"{name} = {value} must be a finite number > 0")
-    return value
-
-
-def nonNegativeNumber(name, value):
-    value = float(value)
-    if not value >= 0 or value == float("inf"):
-        raise ValueError(f"{name} = {value} must be a finite number >= 0")
-    return value
-
-
-def oneOf(*choices):
-    def check(name, value):
-        if value not in choices:
-            raise ValueError(f"{name} = {value!r} must be one of {', '.join(map(repr, choices))}")
-        return value
-    return check
 
 
 _RESTORED = (

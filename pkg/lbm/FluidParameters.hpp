@@ -1,0 +1,50 @@
+#pragma once
+// The fluid's parameters as users give them, in SI units: one table (name,
+// unit, default, limits, one doc line) that Fluid, FluidEngine and their
+// help are generated from; FluidSetup converts the values to the lattice.
+// {name} in a doc line is another parameter, spelled as the reader spells it.
+#include "pkg/common/Parameter.hpp"
+
+namespace rockscour::lbm {
+
+inline constexpr Parameter kFluidParameterList[] = {
+    Parameter::cellsOf("shape", "grid size (nx, ny, nz)"),
+    Parameter::numberOf("dx", "m", 0, "cell size").mustGive().above(0),
+    Parameter::vectorOf("origin", "m", "position of the grid's lower corner"),
+    Parameter::numberOf("nu", "m^2/s", 1e-6, "kinematic viscosity (1e-6: water at 20 C)").above(0),
+    Parameter::numberOf("rho", "kg/m^3", 1000, "density").above(0),
+    Parameter::numberOf("dt", "s", 0, "lattice Boltzmann time step; None: set by {u_lattice} and {u_ref}")
+        .orNone().above(0).engine("fluidDt"),
+    Parameter::numberOf("u_lattice", "", 0,
+                        "lattice velocity (e.g. 0.05) that {u_ref} stands for, which sets {dt} = {u_lattice} {dx} / "
+                        "{u_ref}; only without {dt}")
+        .orNone().above(0),
+    Parameter::numberOf("u_ref", "m/s", 0,
+                        "physical reference velocity: with {u_lattice} it sets {dt}; with {dt} its lattice Mach "
+                        "number is checked against {max_mach}")
+        .orNone().above(0),
+    Parameter::choiceOf("collision", "mrt|bgk", "collision model: 'mrt' (Suga et al. 2015) or 'bgk'"),
+    Parameter::flagOf("les", false, "WALE subgrid (LES) model on"),
+    Parameter::numberOf("c_wale", "", 0.5, "WALE constant (with {les} only)").atLeast(0),
+    Parameter::vectorOf("gravity", "m/s^2", "body acceleration of the fluid, any direction"),
+    Parameter::facesOf("boundaries",
+                       "dict face -> rule, faces 'x-', 'x+', 'y-', 'y+', 'z-', 'z+' (missing faces, or None: "
+                       "periodic); rules 'periodic', 'no_slip', 'free_slip', ('moving_wall', (ux, uy, uz) [m/s]), "
+                       "('velocity_inlet', (ux, uy, uz) [m/s]), ('pressure_outlet', p [Pa] relative to the "
+                       "reference pressure)"),
+    Parameter::numberOf("max_mach", "", 0.1,
+                        "largest lattice Mach number accepted in the settings; a run warns (MachWarning) once when a "
+                        "cell passes it")
+        .above(0).atMost(0.4)
+        .because("beyond it the weakly compressible lattice Boltzmann equation no longer models incompressible flow"),
+    Parameter::numberOf("stop_mach", "", 0.5,
+                        "lattice Mach number of a cell that stops a run with DivergenceError")
+        .aboveParameter("max_mach").atMost(1),
+    Parameter::choiceOf("solid_weighting", "holdych|linear",
+                        "weight B of moving solids in partly covered cells: 'holdych' (B = eps (tau - 1/2) / "
+                        "((1 - eps) + tau - 1/2)) or 'linear' (B = eps; for tau near 1/2, where Holdych's B "
+                        "vanishes unless eps = 1)"),
+};
+inline constexpr ParameterTable kFluidParameters{"fluid", kFluidParameterList};
+
+}  // namespace rockscour::lbm

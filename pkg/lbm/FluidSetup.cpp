@@ -1,0 +1,39 @@
+#include "pkg/lbm/FluidSetup.hpp"
+
+#include <stdexcept>
+
+namespace rockscour::lbm {
+
+FluidSetup makeFluidSetup(const ParameterValues& v, const PhysicalFaces& faces) {
+  if (&v.table() != &kFluidParameters) throw std::logic_error("makeFluidSetup needs the fluid's parameters");
+  v.requireGiven();
+  const Spelling spelling = v.spelling();
+  PhysicalFluid physical;
+  physical.dx = v.number("dx");
+  physical.nu = v.number("nu");
+  physical.rho = v.number("rho");
+  physical.dt = v.optionalNumber("dt");
+  physical.uLattice = v.optionalNumber("u_lattice");
+  physical.uReference = v.optionalNumber("u_ref");
+  physical.maxMach = v.number("max_mach");
+  FluidSetup out;
+  out.units = makeLatticeUnits(physical, spelling);
+  out.origin = v.vector("origin");
+
+  FluidSettings& s = out.settings;
+  const auto cells = v.cells("shape");
+  s.shape.nx = cells[0], s.shape.ny = cells[1], s.shape.nz = cells[2];
+  s.collision = v.text("collision") == "mrt" ? CollisionModel::MRT : CollisionModel::BGK;
+  s.solidWeighting = v.text("solid_weighting") == "holdych" ? SolidWeighting::Holdych : SolidWeighting::Linear;
+  s.tau = out.units.tau;
+  s.les = v.flag("les");
+  s.cWale = v.number("c_wale");
+  s.maxMach = physical.maxMach;
+  s.stopMach = v.number("stop_mach");
+  kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, v.spelled("stop_mach"), spelling);
+  s.gravity = out.units.latticeAcceleration(v.vector("gravity"));
+  for (int face = 0; face < numFaces; ++face) s.box.face[face] = out.units.latticeFace(faces[face]);
+  return out;
+}
+
+}  // namespace rockscour::lbm
