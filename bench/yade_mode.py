@@ -328,17 +328,17 @@ def yade_worker(args):
     # frame conversion and Python crossing of exchange_body_loads: it against compute_contact_forces
     # alone, on the same system and state, alternated, fastest of 10 each (called here, in the main thread)
     system = engine.system
-    states = engine._states  # exchange reads pos, ori, vel, angVel from YADE's State objects itself
+    frames = engine._frames  # exchange reads pos, ori, vel, angVel from YADE's State objects itself
     t_ex, t_cf = [], []
     for _ in range(10):
         t0 = time.perf_counter()
-        _core.exchange_body_loads(system, states, engine._offset, engine._turn, O.dt, O.iter)
+        _core.exchange_body_loads(system, frames, O.dt, O.iter)
         t1 = time.perf_counter()
         system.compute_contact_forces(O.dt)
         t_ex.append(t1 - t0)
         t_cf.append(time.perf_counter() - t1)
     # the engine's Python phases called directly (main thread, no O.run), fastest of 10 each
-    rows, forces, torques = _core.exchange_body_loads(system, states, engine._offset, engine._turn, O.dt, O.iter)
+    rows, forces, torques = _core.exchange_body_loads(system, frames, O.dt, O.iter)
     ids, addF, addT = engine._ids, O.forces.addF, O.forces.addT
 
     def write():

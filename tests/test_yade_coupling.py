@@ -89,7 +89,9 @@ except Exception as e:
 """, tmp_path)
     assert r["n"] >= 2 and r["dt"] == pytest.approx(r["fluidDt"] / r["n"]) and r["dt"] <= 0.5 * r["critical"]
     assert "comes before BlockEngine 'blocks'" in r["order"] and "Put it after" in r["order"]
-    assert "body 0 moves too fast for the fluid" in r["fast"] and "max_mach" in r["fast"]
+    # named as the script wrote them: the body's id and the engine's attribute
+    assert "body 0 moves too fast for the fluid" in r["fast"] and "> maxMach = " in r["fast"]
+    assert "coupled body" not in r["fast"] and "max_mach" not in r["fast"]
 
 
 def test_buoyancy_with_fluid_gravity_refused_and_archimedes_balances(tmp_path):

@@ -250,3 +250,41 @@ report(lateSteps=late.fluid.lattice.steps, waterSteps=water.fluid.lattice.steps,
     assert r["afterRestore"] == 1005 and abs(r["lagRestore"]) < 1e-9
     assert r["afterInitialise"] == 3 and abs(r["lagInitialise"]) < 1e-9
     assert r["lateSteps"] == 4 and r["waterSteps"] == 7 and abs(r["lagLate"]) < 1e-9
+
+
+def test_attributes_are_the_declared_parameters(tmp_path):
+    """The engines' and BlockMat's attributes are the core's parameter tables in YADE's
+    camelCase; refusals, single or across parameters, name them that way."""
+    r = run_yade("""
+from rockscour import _core
+from rockscour.yade_engine import attributes
+
+def spelled(*models, leave=()):
+    return sorted(p.spelled('engine') for m in models for p in _core.parameters(m) if p.name not in leave)
+
+def failure(action):
+    try:
+        action()
+    except Exception as e:
+        return str(e)
+
+report(fluid=sorted(attributes(FluidEngine)), fluidTables=spelled('fluid', 'coupling', 'fluid_engine'),
+       blocks=sorted(attributes(BlockEngine)), blockTables=spelled('block_system', 'block_engine'),
+       mat=sorted(attributes(BlockMat)), matTable=spelled('block_material', leave=('density',)),
+       dt=failure(lambda: FluidEngine(fluidDt=-1)), friction=failure(lambda: BlockMat(frictionAngle=2.0)),
+       density=failure(lambda: BlockMat(density=0)),
+       stop=failure(lambda: FluidEngine(shape=(4, 4, 4), dx=1e-3, fluidDt=1e-4, maxMach=0.3, stopMach=0.2).fluid),
+       unset=failure(lambda: FluidEngine(dx=1e-3, fluidDt=1e-4).fluid),
+       doc=FluidEngine.__doc__, matDoc=BlockMat.__doc__)
+""", tmp_path)
+    assert r["fluid"] == r["fluidTables"] and r["blocks"] == r["blockTables"] and r["mat"] == r["matTable"]
+    print(r["dt"], "|", r["friction"], "|", r["stop"], "|", r["unset"], sep="\n")
+    assert r["dt"] == "FluidEngine.fluidDt = -1 s must be finite and > 0"
+    assert r["friction"].startswith("BlockMat.frictionAngle = 2 rad must be finite and in [0, 1.5708)")
+    assert "BlockMat.density = 0 kg/m^3" in r["density"]
+    assert "cannot build its fluid: stopMach = 0.2 must be finite and lie in (maxMach = 0.3, 1]" in r["stop"]
+    assert "shape is not set" in r["unset"]
+    for line in ("fluidDt(=None)\n    lattice Boltzmann time step; None: set by uLattice and uRef [s]; > 0",
+                 "stopMach(=0.5)", "in (maxMach, 1]", "couplingMask(=0)", "vtkPeriod(=0.0)"):
+        assert line in r["doc"], line
+    assert "frictionAngle(=0.5235987755982988)" in r["matDoc"] and "[Pa/m]" in r["matDoc"]

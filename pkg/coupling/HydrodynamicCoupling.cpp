@@ -62,43 +62,49 @@ int HydrodynamicCoupling::addPolyhedron(const std::vector<Eigen::Vector3d>& norm
   return coverage_.addPolyhedron(normals, offsets);
 }
 
-int HydrodynamicCoupling::setStates(const std::vector<Eigen::Vector3d>& centres,
-                                    const std::vector<Eigen::Quaterniond>& orientations,
-                                    const std::vector<Eigen::Vector3d>& velocities,
-                                    const std::vector<Eigen::Vector3d>& spins) {
+std::string HydrodynamicCoupling::bodyName(int b) const {
+  return b < int(bodyIds_.size()) ? "body " + std::to_string(bodyIds_[b]) : "coupled body " + std::to_string(b);
+}
+
+int HydrodynamicCoupling::setStates(const RigidBodyAccessor& bodies) {
   const int n = size();
-  require(int(velocities.size()) == n && int(spins.size()) == n,
-          "coupling states need a velocity and an angular velocity for each of the " + std::to_string(n) +
-              " bodies");
+  require(bodies.size() == n, "coupling states: " + std::to_string(bodies.size()) + " bodies given, " +
+                                  std::to_string(n) + " are coupled (one state per body)");
   const double toVelocity = 1.0 / units_.velocity(), toSpin = units_.dt;
   const double maxMach = fluid_.settings().maxMach;
+  const std::string maxMachName = lbm::kFluidParameters.at("max_mach").spelled(spelling_);
   const CoverageGrid& g = coverage_.grid();
+  std::vector<Eigen::Vector3d> centres(n);
+  std::vector<Eigen::Quaterniond> orientations(n);
   std::vector<double> c(3 * n), v(3 * n), w(3 * n);
   fastest_ = 0;
   for (int b = 0; b < n; ++b) {
-    if (!(velocities[b].allFinite() && spins[b].allFinite()))
-      require(false, "velocity or angular velocity of coupled body " + std::to_string(b) + " is not finite");
+    centres[b] = bodies.centre(b);
+    orientations[b] = bodies.orientation(b);
+    const Eigen::Vector3d velocity = bodies.velocity(b), spin = bodies.angularVelocity(b);
+    if (!(velocity.allFinite() && spin.allFinite()))
+      require(false, "velocity or angular velocity of " + bodyName(b) + " is not finite");
     for (int a = 0; a < 3; ++a) {
       const double cell = (centres[b][a] - origin_[a]) / units_.dx;
       if (!g.periodic[a] && !(cell >= 0 && cell <= g.cells[a])) {
         std::ostringstream m;
-        m << "coupled body " << b << " has its centre at " << centres[b][a] << " m along "
+        m << bodyName(b) << " has its centre at " << centres[b][a] << " m along "
           << "xyz"[a] << ", outside the fluid grid [" << origin_[a] << ", " << origin_[a] + g.cells[a] * units_.dx
           << "] m: enlarge the grid or move its origin";
         throw std::invalid_argument(m.str());
       }
       c[3 * b + a] = cell - 0.5;  // cell (i, j, k) is centred at (i, j, k)
-      v[3 * b + a] = velocities[b][a] * toVelocity;
-      w[3 * b + a] = spins[b][a] * toSpin;
+      v[3 * b + a] = velocity[a] * toVelocity;
+      w[3 * b + a] = spin[a] * toSpin;
     }
-    const double speed = velocities[b].norm() * toVelocity + spins[b].norm() * toSpin * coverage_.boundingRadius(b) / units_.dx;
+    const double speed = velocity.norm() * toVelocity + spin.norm() * toSpin * coverage_.boundingRadius(b) / units_.dx;
     fastest_ = std::max(fastest_, speed);
     if (std::sqrt(3.0) * speed > maxMach) {
       std::ostringstream m;
-      m << "coupled body " << b << " moves too fast for the fluid: its fastest surface point has lattice speed "
-        << speed << " (Mach " << std::sqrt(3.0) * speed << ") > max_mach = " << maxMach
-        << " (|v| = " << velocities[b].norm() << " m/s, |w| = " << spins[b].norm()
-        << " rad/s). Lower the fluid time step (or raise max_mach, at most 0.4)";
+      m << bodyName(b) << " moves too fast for the fluid: its fastest surface point has lattice speed "
+        << speed << " (Mach " << std::sqrt(3.0) * speed << ") > " << maxMachName << " = " << maxMach
+        << " (|v| = " << velocity.norm() << " m/s, |w| = " << spin.norm()
+        << " rad/s). Lower the fluid time step (or raise " << maxMachName << ", at most 0.4)";
       throw std::invalid_argument(m.str());
     }
   }

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pkg/coupling/RigidBodyAccessor.hpp"
 #include "pkg/coupling/SolidCoverage.hpp"
 #include "pkg/lbm/FluidLattice.hpp"
 #include "pkg/lbm/LatticeUnits.hpp"
@@ -37,12 +38,18 @@ class HydrodynamicCoupling {
   int addPolyhedron(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& offsets);
   int size() const { return coverage_.size(); }
 
-  // States of all bodies at the start of the coming fluid steps (SI, world
-  // frame): centre of mass, orientation (body -> world), velocity, angular
-  // velocity. Refuses a body outside the grid along a non-periodic axis and
-  // a surface speed above the fluid's max_mach. Returns bodies re-covered.
-  int setStates(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Quaterniond>& orientations,
-                const std::vector<Eigen::Vector3d>& velocities, const std::vector<Eigen::Vector3d>& spins);
+  // States of all bodies at the start of the coming fluid steps, read
+  // through the accessor (RigidBodyAccessor.hpp: centre of mass, orientation
+  // body -> world, velocity, angular velocity; SI, world frame). Refuses a
+  // body outside the grid along a non-periodic axis and a surface speed
+  // above the fluid's max_mach. Returns bodies re-covered.
+  int setStates(const RigidBodyAccessor& bodies);
+  // How messages name body b (the caller's ids, YADE's body ids; without:
+  // "coupled body b") and the fluid's parameters (Spelling).
+  void setNaming(std::vector<long long> ids, Spelling spelling) {
+    bodyIds_ = std::move(ids);
+    spelling_ = spelling;
+  }
   // Advance the fluid with the bodies held at their states; the loads are
   // the mean over these steps.
   void advance(long long steps);
@@ -63,6 +70,9 @@ class HydrodynamicCoupling {
   bool statesSet_ = false;
   std::vector<Real> fractionScratch_;  // fractions in the lattice's precision (single-precision builds)
   double fastest_ = 0;
+  std::vector<long long> bodyIds_;
+  Spelling spelling_ = Spelling::Python;
+  std::string bodyName(int b) const;
 };
 
 }  // namespace rockscour::coupling

@@ -98,6 +98,7 @@ void BlockSystem::updateJoints() {
 int BlockSystem::addBlock(int shape, int material, const Eigen::Vector3d& position,
                           const Eigen::Quaterniond& orientation, const Eigen::Vector3d& velocity,
                           const Eigen::Vector3d& angularVelocity, bool fixed) {
+  blockIds_.clear();
   if (shape < 0 || shape >= int(shapes_.size()))
     throw std::invalid_argument("shape = " + std::to_string(shape) + " is not a shape of this system (0.." +
                                 std::to_string(int(shapes_.size()) - 1) + ")");
@@ -191,16 +192,32 @@ Eigen::Matrix3d BlockSystem::inertiaWorld(int b) const {
   return r * inertia_[b].asDiagonal() * r.transpose();
 }
 
+std::string BlockSystem::blockName(int b) const {
+  return blockIds_.empty() ? "block " + std::to_string(b) : "body " + std::to_string(blockIds_.at(b));
+}
+
+std::string BlockSystem::pairName(int a, int b) const {
+  return blockIds_.empty() ? "blocks " + std::to_string(a) + " and " + std::to_string(b)
+                           : "bodies " + std::to_string(blockIds_.at(a)) + " and " + std::to_string(blockIds_.at(b));
+}
+
+void BlockSystem::setBlockIds(std::vector<long long> ids) {
+  if (!ids.empty() && int(ids.size()) != size())
+    throw std::invalid_argument("block ids: " + std::to_string(ids.size()) + " ids for " + std::to_string(size()) +
+                                " blocks (one per block, or none)");
+  blockIds_ = std::move(ids);
+}
+
 void BlockSystem::setVelocity(int b, const Eigen::Vector3d& v) {
   if (!v.allFinite()) throw std::invalid_argument("velocity must be finite");
-  if (fixed_.at(b)) throw std::invalid_argument("block " + std::to_string(b) + " is fixed: it has no velocity");
+  if (fixed_.at(b)) throw std::invalid_argument(blockName(b) + " is fixed: it has no velocity");
   velocity_[b] = v;
   forcesCurrent_ = false;  // the dashpot depends on it
 }
 
 void BlockSystem::setAngularVelocity(int b, const Eigen::Vector3d& w) {
   if (!w.allFinite()) throw std::invalid_argument("angular_velocity must be finite");
-  if (fixed_.at(b)) throw std::invalid_argument("block " + std::to_string(b) + " is fixed: it has no angular velocity");
+  if (fixed_.at(b)) throw std::invalid_argument(blockName(b) + " is fixed: it has no angular velocity");
   omegaBody_[b] = orientation_[b].conjugate() * w;
   forcesCurrent_ = false;
 }
@@ -425,8 +442,7 @@ void BlockSystem::computeForces(double elapsed) {
   }
   for (std::size_t p = 0; failed && p < pairs_.size(); ++p)
     if (!pairError_[p].empty()) {
-      const std::string message = "contact of blocks " + std::to_string(pairs_[p].first) + " and " +
-                                  std::to_string(pairs_[p].second) + " at step " + std::to_string(iteration_) +
+      const std::string message = "contact of " + pairName(pairs_[p].first, pairs_[p].second) + " at step " + std::to_string(iteration_) +
                                   ": " + pairError_[p];
       for (auto& e : pairError_) e.clear();  // a caller that goes on starts clean
       throw std::runtime_error(message);
@@ -442,7 +458,7 @@ void BlockSystem::computeForces(double elapsed) {
     const auto [a, b] = pairs_[p];
     const Eigen::Vector3d& f = out.force.force;
     if (!f.allFinite() || !out.forcePoint.allFinite())
-      throw BlockSystemDivergence("contact of blocks " + std::to_string(a) + " and " + std::to_string(b) + " at step " +
+      throw BlockSystemDivergence("contact of " + pairName(a, b) + " at step " +
                                       std::to_string(iteration_) + " has a non-finite force (clearance " +
                                       fmt(out.geometry.clearance) + " m, overlap volume " + fmt(out.volume) +
                                       " m^3, depth " + fmt(out.geometry.depth) + " m)",
@@ -458,19 +474,19 @@ void BlockSystem::computeForces(double elapsed) {
 void BlockSystem::checkFinite() const {
   for (int b = 0; b < size(); ++b) {
     if (!position_[b].allFinite() || !velocity_[b].allFinite() || !omegaBody_[b].allFinite())
-      throw BlockSystemDivergence("block " + std::to_string(b) + " has a non-finite state at step " +
+      throw BlockSystemDivergence(blockName(int(b)) + " has a non-finite state at step " +
                                       std::to_string(iteration_),
                                   iteration_, b);
     // A block that moves more than half its size in a step can pass through
     // a neighbour between two contact checks.
     const double turn = omegaBody_[b].norm() * settings_.timeStep;
     if (!fixed_[b] && turn > 0.5)
-      throw BlockSystemDivergence("block " + std::to_string(b) + " turns " + fmt(turn) + " rad in one step at step " +
+      throw BlockSystemDivergence(blockName(int(b)) + " turns " + fmt(turn) + " rad in one step at step " +
                                       std::to_string(iteration_) + " (more than 0.5): reduce the time step",
                                   iteration_, b);
     const double travel = velocity_[b].norm() * settings_.timeStep, radius = shapes_[shapeIndex_[b]].boundingRadius;
     if (!fixed_[b] && travel > 0.5 * radius)
-      throw BlockSystemDivergence("block " + std::to_string(b) + " moves " + fmt(travel) + " m in one step at step " +
+      throw BlockSystemDivergence(blockName(int(b)) + " moves " + fmt(travel) + " m in one step at step " +
                                       std::to_string(iteration_) + ", more than half its bounding radius " +
                                       fmt(radius) + " m: reduce the time step",
                                   iteration_, b);
@@ -486,7 +502,7 @@ void BlockSystem::checkOverlaps() const {
     const double size = std::min(fixed_[a] ? 1e300 : shapes_[shapeIndex_[a]].boundingRadius,
                                  fixed_[b] ? 1e300 : shapes_[shapeIndex_[b]].boundingRadius);
     if (out.geometry.depth < 0.5 * size) continue;
-    const std::string pair = "blocks " + std::to_string(a) + " and " + std::to_string(b);
+    const std::string pair = pairName(a, b);
     const int culprit = fixed_[a] ? b : a;
     // One block (nearly) inside the other - identical poses, or a block placed
     // in another - leaves no direction to push them apart along.
@@ -541,7 +557,7 @@ void BlockSystem::imposeStates(const std::vector<Eigen::Vector3d>& positions,
   for (std::size_t b = 0; b < n; ++b)
     if (!positions[b].allFinite() || !orientations[b].coeffs().allFinite() || orientations[b].norm() < 1e-12 ||
         !velocities[b].allFinite() || !angularVelocities[b].allFinite())
-      throw BlockSystemDivergence("block " + std::to_string(b) + " has a non-finite state at step " +
+      throw BlockSystemDivergence(blockName(int(b)) + " has a non-finite state at step " +
                                       std::to_string(iteration_),
                                   iteration_, int(b));
   for (std::size_t b = 0; b < n; ++b) {
@@ -582,6 +598,7 @@ void keepRenumbered(std::vector<T>& values, const std::vector<int>& newIndex) {
 }  // namespace
 
 void BlockSystem::removeBlocks(std::vector<int> blocks) {
+  blockIds_.clear();
   std::vector<int> newIndex(size(), 0);
   for (int b : blocks) {
     if (b < 0 || b >= size())

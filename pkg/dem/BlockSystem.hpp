@@ -66,6 +66,10 @@ class BlockSystem {
 
   int addShape(const ConvexBlock& block);
   int addMaterial(const BlockMaterial& material);
+  // How messages name the blocks: the caller's ids, one per block ("body 17",
+  // "bodies 3 and 5", e.g. YADE's body ids), or none ("block 2"). Adding or
+  // removing blocks clears them.
+  void setBlockIds(std::vector<long long> ids);
   // Change a material in place (e.g. soft contacts to settle a pile, then the
   // real stiffness); masses of blocks already added keep their density.
   void setMaterial(int index, const BlockMaterial& material);
@@ -157,6 +161,8 @@ class BlockSystem {
   };
 
   void requireTimeStep() const;
+  std::string blockName(int b) const;
+  std::string pairName(int a, int b) const;
   void updateJoints();
   void kick(double halfStep, bool implicitGyroscopic);
   void drift(double dt);
@@ -181,6 +187,7 @@ class BlockSystem {
   // Per block.
   std::vector<int> shapeIndex_, materialIndex_;
   std::vector<char> fixed_;
+  std::vector<long long> blockIds_;  // names of the blocks in messages; empty: their indices
   std::vector<double> mass_;
   std::vector<Eigen::Vector3d> inertia_;  // principal moments [kg m^2]
   std::vector<Eigen::Vector3d> position_, velocity_, omegaBody_, force_, torque_;

@@ -99,6 +99,9 @@ void bindBlockSystem(py::module_& m) {
            "(reference, one thread).")
       .def("add_shape", whenIdle("BlockSystem.add_shape", &BlockSystem::addShape), py::arg("block"),
            "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes.")
+      .def("set_block_ids", whenIdle("BlockSystem.set_block_ids", &BlockSystem::setBlockIds), py::arg("ids"),
+           "How messages name the blocks: one id per block (e.g. YADE body ids: 'body 17'), or [] for their "
+           "indices ('block 2'). Adding or removing blocks clears them.")
       .def("add_material",
            [](BlockSystem& s, const py::kwargs& kw) {
              RunGuard::requireIdle(&s, "BlockSystem.add_material");

@@ -77,6 +77,21 @@ void bindCoupling(py::module_& m) {
       .def("__len__", &SolidCoverage::size);
   bindShapes(coverage);
 
+  py::class_<RigidBodyAccessor>(m, "RigidBodyAccessor",
+                                "States of rigid bodies as the coupling reads them (SI, world frame, centre of mass).")
+      .def("__len__", &RigidBodyAccessor::size);
+  py::class_<BlockSystemBodies, RigidBodyAccessor>(m, "BlockSystemBodies",
+                                                   "Blocks `rows` of a BlockSystem, as its last step or imposed "
+                                                   "states left them.")
+      .def(py::init([](const dem::BlockSystem& s, std::vector<int> rows) {
+             for (int r : rows)
+               if (r < 0 || r >= s.size())
+                 throw std::invalid_argument("BlockSystemBodies: row " + std::to_string(r) + " is not a block of the "
+                                             "system (0.." + std::to_string(s.size() - 1) + ")");
+             return std::make_unique<BlockSystemBodies>(s, std::move(rows));
+           }),
+           py::arg("system"), py::arg("rows"), py::keep_alive<1, 2>());
+
   py::class_<HydrodynamicCoupling>(m, "HydrodynamicCoupling",
                                    "Rigid bodies in a FluidLattice: partially saturated cells, force and torque.")
       .def(py::init<lbm::FluidLattice&, const lbm::LatticeUnits&, const Eigen::Vector3d&, int>(), py::arg("lattice"),
@@ -91,11 +106,26 @@ void bindCoupling(py::module_& m) {
            [](HydrodynamicCoupling& c, const Points& centres, const Points& orientations, const Points& velocities,
               const Points& spins) {
              const std::size_t n = c.size();
-             return c.setStates(rows(centres, n, "centres"), binding::toQuaternions(orientations, "orientations", n),
-                                rows(velocities, n, "velocities"), rows(spins, n, "angular velocities"));
+             return c.setStates(RigidBodyArrays(rows(centres, n, "centres"),
+                                                binding::toQuaternions(orientations, "orientations", n),
+                                                rows(velocities, n, "velocities"), rows(spins, n, "angular velocities")));
            },
            py::arg("centres"), py::arg("orientations"), py::arg("velocities"), py::arg("angular_velocities"),
            "States (SI) of all bodies for the coming fluid steps; returns how many bodies were re-covered.")
+      .def("set_body_states",
+           [](HydrodynamicCoupling& c, const std::vector<const RigidBodyAccessor*>& parts) {
+             return c.setStates(ConcatenatedBodies(parts));
+           },
+           py::arg("parts"),
+           "States of all bodies read through accessors (BlockSystemBodies, YadeBodies...), one after the other "
+           "in the order the bodies were added; returns how many bodies were re-covered.")
+      .def("set_naming",
+           [](HydrodynamicCoupling& c, std::vector<long long> ids, const std::string& spelling) {
+             c.setNaming(std::move(ids), spelling == "engine" ? Spelling::Engine : Spelling::Python);
+           },
+           py::arg("ids"), py::arg("spelling") = "python",
+           "How refusals name the bodies (e.g. YADE body ids, one per body) and the fluid's parameters "
+           "('python' or 'engine' spelling).")
       // The GIL stays held, as for FluidLattice.step (YADE's O.run thread shares Kokkos).
       .def("advance",
            [](HydrodynamicCoupling& c, long long steps) {

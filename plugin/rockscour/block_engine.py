@@ -7,7 +7,6 @@ joint forces there (CGRID pairs, LP contact, Hart law) and add forces and
 torques to O.forces. NewtonIntegrator then moves the bodies with its own
 gravity and damping; the core never integrates in this mode.
 """
-import re
 
 import numpy as np
 import yade.wrapper as _yw
@@ -15,7 +14,7 @@ import yade.wrapper as _yw
 from . import _core
 from .blocks import quaternion_product, rotate
 from .yade_blocks import BlockMat
-from .yade_engine import EngineError, PluginEngine, declared, documented
+from .yade_engine import BodyGroup, EngineError, PluginEngine, declared, documented
 
 O = _yw.Omega()
 
@@ -50,6 +49,7 @@ class BlockEngine(PluginEngine):
     contact list at the next run (contact history is lost)."""
 
     addsForces = True
+    providesBodies = True
     def __init__(self, **kw):
         PluginEngine.__init__(self, **kw)
         self._reset()
@@ -57,8 +57,7 @@ class BlockEngine(PluginEngine):
     def _reset(self):
         self._system = None
         self._ids, self._bodies, self._states, self._dynamic = [], [], [], []
-        self._offset = np.zeros((0, 3))        # centroid in YADE's body frame [m]
-        self._turn = np.zeros((0, 4))          # YADE's body frame -> the core's principal frame
+        self._frames = _core.YadeBodies()      # YADE's body frames <-> the core's, one row per block
         self._scanned = 0                      # len(O.bodies) at the last scan
         self._live = 0                         # bodies alive in O.bodies then
         self._materials = {}                   # id(BlockMat) -> (index, BlockMat, parameters)
@@ -89,8 +88,13 @@ class BlockEngine(PluginEngine):
     def centroidOffsets(self):
         """Centroid of each block relative to its YADE body origin, in the core's principal
         frame (n, 3) [m]: rotated by ``system.orientations`` it is centroid - State.pos."""
-        conjugate = self._turn * np.array([1.0, -1.0, -1.0, -1.0])
-        return rotate(conjugate, self._offset)
+        return self._frames.centroid_offsets()
+
+    def bodyGroup(self):
+        """The blocks as the FluidEngine couples them (None before the first run or without blocks)."""
+        if self._system is None or not self._ids:
+            return None
+        return BodyGroup(self.name, list(self._ids), self._system, self._frames)
 
     def criticalDt(self):
         """Largest O.dt the blocks now in O.bodies accept [s]: (sqrt(1+zeta^2)-zeta) x min over
@@ -134,24 +138,14 @@ class BlockEngine(PluginEngine):
         # previous run's O.dt (0 at the first run: no motion yet)
         elapsed = 0.0 if self._lastDt is None else self._lastDt
         try:
-            rows, forces, torques = _core.exchange_body_loads(self._system, self._states, self._offset, self._turn,
-                                                              elapsed, O.iter)
+            rows, forces, torques = _core.exchange_body_loads(self._system, self._frames, elapsed, O.iter)
         except (_core.BlockDivergenceError, RuntimeError, ValueError) as e:
-            raise EngineError(f"{self.name} at O.iter = {O.iter}: {self._inBodyIds(str(e))}") from None
+            raise EngineError(f"{self.name} at O.iter = {O.iter}: {e}") from None
         self._lastDt = O.dt
         addF, addT, ids = O.forces.addF, O.forces.addT, self._ids
         for row, f, t in zip(rows, forces, torques):
             addF(ids[row], f)
             addT(ids[row], t)
-
-    def _inBodyIds(self, message):
-        """The core numbers blocks 0..n-1; users know body ids."""
-        def body(match):
-            return f"body {self._ids[int(match.group(1))]}" if int(match.group(1)) < len(self._ids) else match[0]
-
-        message = re.sub(r"\bblocks (\d+) and (\d+)",
-                         lambda m: f"bodies {self._ids[int(m.group(1))]} and {self._ids[int(m.group(2))]}", message)
-        return re.sub(r"\bblock (\d+)", body, message)
 
     # -- keeping the core in step with O.bodies ------------------------------
     def _syncBodies(self):
@@ -183,6 +177,8 @@ class BlockEngine(PluginEngine):
             changed = True
         if candidates:
             changed |= self._takeIn(bodies, candidates)
+        if changed:
+            self._system.set_block_ids(self._ids)  # the core's messages name YADE's body ids
         self._scanned, self._live = length, live
         return changed
 
@@ -196,25 +192,21 @@ class BlockEngine(PluginEngine):
         self._system.remove_blocks(sorted(set(range(len(self._ids))) - set(keep)))
         for name in ("_ids", "_bodies", "_states", "_dynamic"):
             setattr(self, name, [getattr(self, name)[r] for r in keep])
-        self._offset, self._turn = self._offset[keep], self._turn[keep]
+        self._frames.keep(keep)
         return True
 
     def _takeIn(self, bodies, candidates):
-        offsets, turns = [self._offset], [self._turn]
         tracked = set(self._ids)
-        try:
-            for i in candidates:
-                b = bodies[i]
-                if b is None or i in tracked or (self.mask and not (b.mask & self.mask)):
-                    continue
-                self._refuseMismatch(i, b)
-                if isinstance(b.shape, _yw.Polyhedra):  # with a BlockMat: a block
-                    offset, turn = self._addBlock(i, b)
-                    offsets.append(offset[None])
-                    turns.append(turn[None])
-        finally:  # the blocks added before a refused body stay consistent
-            self._offset, self._turn = np.vstack(offsets), np.vstack(turns)
-        return len(offsets) > 1
+        added = False
+        for i in candidates:
+            b = bodies[i]
+            if b is None or i in tracked or (self.mask and not (b.mask & self.mask)):
+                continue
+            self._refuseMismatch(i, b)
+            if isinstance(b.shape, _yw.Polyhedra):  # with a BlockMat: a block
+                self._addBlock(i, b)
+                added = True
+        return added
 
     def _refuseMismatch(self, i, b):
         """Polyhedra and BlockMat go together; bodies with neither (spheres, facets...) are YADE's."""
@@ -249,7 +241,7 @@ class BlockEngine(PluginEngine):
         self._bodies.append(b)
         self._states.append(s)
         self._dynamic.append(b.dynamic)
-        return np.asarray(offset), np.asarray(turn)
+        self._frames.append(s, np.asarray(offset), np.asarray(turn))
 
     def _materialIndex(self, mat):
         if id(mat) not in self._materials:

@@ -13,10 +13,9 @@ import numpy as np
 import yade.wrapper as _yw
 
 from . import _core
-from .block_engine import BlockEngine
 from .fluid import Fluid
 from .yade_coupling import CoupledBodies
-from .yade_engine import EngineError, PluginEngine, attributes, declared, documented
+from .yade_engine import EngineError, PluginEngine, attributes, bodyGroups, bodyProviders, declared, documented
 
 O = _yw.Omega()
 
@@ -129,12 +128,12 @@ class FluidEngine(PluginEngine):
 
     @property
     def addsForces(self):
-        """True with coupling when O.engines has a BlockEngine or bodies were coupled: then the
-        engine's place in O.engines is checked."""
+        """True with coupling when O.engines has an engine that provides bodies (a BlockEngine) or
+        bodies were coupled: then the engine's place in O.engines is checked."""
         if not self.coupling:
             return False
         coupled = getattr(self, "_bodies", None) is not None and bool(self._bodies.ids)
-        return coupled or any(isinstance(e, BlockEngine) for e in O.engines)
+        return coupled or bool(bodyProviders(O.engines))
 
     @property
     def coupledIds(self):
@@ -148,9 +147,9 @@ class FluidEngine(PluginEngine):
 
     def couplingDt(self, safety=0.5):
         """O.dt for the coupled scene: fluidDt divided into the fewest DEM steps for which the
-        blocks' stable step (the smallest BlockEngine.criticalDt() x safety) is respected.
-        Sets ``demStepsPerFluidStep`` and returns the DEM step [s]."""
-        critical = min((e.criticalDt() for e in O.engines if isinstance(e, BlockEngine)), default=math.inf)
+        blocks' stable step (the smallest criticalDt() of the engines providing bodies, x safety)
+        is respected. Sets ``demStepsPerFluidStep`` and returns the DEM step [s]."""
+        critical = min((e.criticalDt() for e in bodyProviders(O.engines)), default=math.inf)
         n, dt = _core.choose_coupling_steps(self.fluid.dt, critical, safety)
         self.demStepsPerFluidStep = n
         return dt
@@ -229,7 +228,7 @@ class FluidEngine(PluginEngine):
         if not self.coupling:
             return
         mine = next(i for i, e in enumerate(engines) if e is self)
-        later = [e.name for e in engines[mine + 1:] if isinstance(e, BlockEngine)]
+        later = [e.name for e in bodyProviders(engines[mine + 1:])]
         if later:
             raise EngineError(f"{self.name} comes before {', '.join(later)} in O.engines: the blocks' states it "
                               f"couples would be a step old. Put it after: O.engines = [ForceResetter(), "
@@ -257,19 +256,17 @@ class FluidEngine(PluginEngine):
         """A moving block outside the grid would move through no fluid: refuse it."""
         lower = np.array(self.origin)
         upper = lower + np.array(self.shape) * self.dx
-        for engine in O.engines:
-            system = engine.system if isinstance(engine, BlockEngine) else None
-            if system is None:
-                continue
+        for group in bodyGroups(O.engines):
+            system = group.system
             positions = system.positions
             outside = np.flatnonzero(np.any((positions < lower) | (positions > upper), axis=1))
             moving = [row for row in outside.tolist() if not system.is_fixed(row)]
             if moving:
                 row = moving[0]
-                body = engine.blockIds[row]
+                body = group.ids[row]
                 x, y, z = positions[row]
                 raise EngineError(
-                    f"{self.name}: body {body} (a moving block of {engine.name}) is at "
+                    f"{self.name}: body {body} (a moving block of {group.owner}) is at "
                     f"({x:.6g}, {y:.6g}, {z:.6g}) m, outside the fluid grid box "
                     f"[{_point(lower)}, {_point(upper)}] m (origin + shape dx)"
                     f"{f', and {len(moving) - 1} more' if len(moving) > 1 else ''}: enlarge {self.name}.shape "

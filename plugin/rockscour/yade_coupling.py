@@ -1,26 +1,27 @@
 """The bodies a FluidEngine couples to its fluid, inside YADE (importable
 inside YADE only).
 
-Coupled are the blocks of every BlockEngine in O.engines (their states are
-the ones the BlockEngine imposed on its BlockSystem earlier in the same step,
-so no second read from YADE) and YADE's spheres. At each fluid exchange
-their states set the solid coverage and motion of the fluid cells
-(:class:`rockscour._core.HydrodynamicCoupling`), and the fluid's force and
-torque come back; those loads are held and added to ``O.forces`` at every
-YADE step until the next exchange (ForceResetter clears them each step).
+Coupled are the blocks of every engine in O.engines that provides bodies
+(BlockEngine: their states are the ones it imposed on its BlockSystem
+earlier in the same step, so no second read from YADE) and YADE's spheres.
+At each fluid exchange their states set the solid coverage and motion of
+the fluid cells (:class:`rockscour._core.HydrodynamicCoupling`, reading them
+through accessors), and the fluid's force and torque come back about the
+centres of mass; the owner's YadeBodies turn them into loads about YADE's
+body origins, held and added to ``O.forces`` at every YADE step until the
+next exchange (ForceResetter clears them each step).
 """
 import math
-import re
 
 import numpy as np
 import yade.wrapper as _yw
 
-from .block_engine import BlockEngine
-from .blocks import rotate
+from . import _core
+from .yade_engine import bodyGroups
 
 O = _yw.Omega()
 
-_IDENTITY = (1.0, 0.0, 0.0, 0.0)
+_NO_OFFSET, _NO_TURN = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
 
 
 class CoupledBodies:
@@ -32,6 +33,7 @@ class CoupledBodies:
         self._key = None
         self._ids = []            # body ids in the coupling's order
         self._spheres = []        # (id, body) of the coupled spheres
+        self._sphereFrames = _core.YadeBodies()  # their States (centre = origin, no turn)
         self._scanned = -1        # len(O.bodies) at the last sphere scan
         self._loads = {}          # body id -> (force, torque about the body origin), held between exchanges
 
@@ -45,15 +47,13 @@ class CoupledBodies:
 
     # -- membership ----------------------------------------------------------
     def _blockRows(self):
-        """(engine, rows, ids) of the blocks to couple, per BlockEngine with blocks."""
+        """(group, rows, ids) of the blocks to couple, per engine that provides bodies."""
         lower = np.asarray(self._fluid.origin)
         upper = lower + np.asarray(self._fluid.shape) * self._fluid.units.dx
         closed = np.array([self._fluid.settings.face(2 * a).type.name != "periodic" for a in range(3)])
         out = []
-        for engine in O.engines:
-            if not isinstance(engine, BlockEngine) or engine.system is None or not engine.blockIds:
-                continue
-            system, ids = engine.system, engine.blockIds
+        for group in bodyGroups(O.engines):
+            system, ids = group.system, group.ids
             positions = system.positions
             rows = []
             for row, i in enumerate(ids):
@@ -64,7 +64,7 @@ class CoupledBodies:
                     continue  # a wall around the grid: the grid's faces are the fluid's walls there
                 rows.append(row)
             if rows:
-                out.append((engine, rows, [ids[r] for r in rows]))
+                out.append((group, rows, [ids[r] for r in rows]))
         return out
 
     def _scanSpheres(self):
@@ -77,12 +77,16 @@ class CoupledBodies:
 
     def _rebuild(self, blocks):
         c = self._fluid.couple(self._subsamples)
-        for engine, rows, _ in blocks:
+        for group, rows, _ in blocks:
             for row in rows:
-                normals, offsets = engine.system.body_planes(row)
+                normals, offsets = group.system.body_planes(row)
                 c.add_polyhedron(normals, offsets)
+        self._sphereFrames = _core.YadeBodies()
         for _, b in self._spheres:
             c.add_sphere(b.shape.radius)
+            self._sphereFrames.append(b.state, _NO_OFFSET, _NO_TURN)
+        self._ids = [i for _, _, ids in blocks for i in ids] + [i for i, _ in self._spheres]
+        c.set_naming(self._ids, "engine")  # refusals name YADE's body ids and the engine's attributes
         self._coupling = c
 
     # -- one exchange ----------------------------------------------------------
@@ -91,62 +95,53 @@ class CoupledBodies:
         ``advance(run, steps)`` (run(n) steps the coupled fluid), and hold the loads."""
         blocks = self._blockRows()
         self._scanSpheres()
-        key = (tuple((id(e), tuple(i)) for e, _, i in blocks), tuple(i for i, _ in self._spheres))
+        key = (tuple((id(g.system), tuple(i)) for g, _, i in blocks), tuple(i for i, _ in self._spheres))
         if key != self._key:
             self._rebuild(blocks)
             self._key = key
-            self._ids = [i for _, _, ids in blocks for i in ids] + [i for i, _ in self._spheres]
         if not self._ids:
             self._loads = {}
             advance(self._fluid.run, steps)
             return
-        centres, orientations, velocities, spins, arms, volumes = self._states(blocks)
-        try:
-            self._coupling.set_states(centres, orientations, velocities, spins)
-        except ValueError as e:
-            raise ValueError(self._inBodyIds(str(e))) from None
+        self._sphereFrames.read()
+        parts = [_core.BlockSystemBodies(group.system, rows) for group, rows, _ in blocks] + [self._sphereFrames]
+        self._coupling.set_body_states(parts)
         # Loads are the mean over the steps; output may split them into chunks.
-        total = {"force": np.zeros_like(centres), "torque": np.zeros_like(centres), "steps": 0}
+        n = len(self._ids)
+        total = {"force": np.zeros((n, 3)), "torque": np.zeros((n, 3)), "steps": 0}
 
-        def run(n):
-            self._coupling.advance(n)
-            total["force"] += n * self._coupling.forces
-            total["torque"] += n * self._coupling.torques
-            total["steps"] += n
+        def run(steps):
+            self._coupling.advance(steps)
+            total["force"] += steps * self._coupling.forces
+            total["torque"] += steps * self._coupling.torques
+            total["steps"] += steps
 
         advance(run, steps)
         force = total["force"] / max(total["steps"], 1)
         torque = total["torque"] / max(total["steps"], 1)
         if buoyancy is not None:
-            force = force - self._fluid.units.rho * volumes[:, None] * np.asarray(buoyancy)[None, :]
-        torque = torque + np.cross(arms, force)  # about YADE's body origin
+            force = force - self._fluid.units.rho * self._volumes(blocks)[:, None] * np.asarray(buoyancy)[None, :]
+        torque = self._aboutOrigins(blocks, force, torque)
         self._loads = {i: (tuple(f), tuple(t)) for i, f, t in zip(self._ids, force.tolist(), torque.tolist())}
 
-    def _states(self, blocks):
-        parts = {k: [] for k in ("c", "q", "v", "w", "arm", "vol")}
-        for engine, rows, ids in blocks:
-            s = engine.system
-            q = s.orientations[rows]
-            parts["c"].append(s.positions[rows])
-            parts["q"].append(q)
-            parts["v"].append(s.velocities[rows])
-            parts["w"].append(s.angular_velocities[rows])
-            parts["arm"].append(rotate(q, engine.centroidOffsets()[rows]))  # centroid - State.pos
-            parts["vol"].append(np.array([s.mass(r) / O.bodies[i].mat.density for r, i in zip(rows, ids)]))
-        for _, b in self._spheres:
-            st = b.state
-            parts["c"].append(np.array([st.pos.__getinitargs__()]))
-            parts["q"].append(np.array([_IDENTITY]))
-            parts["v"].append(np.array([st.vel.__getinitargs__()]))
-            parts["w"].append(np.array([st.angVel.__getinitargs__()]))
-            parts["arm"].append(np.zeros((1, 3)))
-            parts["vol"].append(np.array([4.0 / 3.0 * math.pi * b.shape.radius ** 3]))
-        c, q, v, w, arm, vol = (np.vstack(parts[k]) if k != "vol" else np.concatenate(parts[k])
-                                for k in ("c", "q", "v", "w", "arm", "vol"))
-        return c, q, v, w, arm, vol
+    def _aboutOrigins(self, blocks, force, torque):
+        """Torques about the centres of mass made torques about YADE's body origins, by each owner's frames."""
+        out, start = [], 0
+        owners = [(group.frames, rows) for group, rows, _ in blocks]
+        owners.append((self._sphereFrames, list(range(len(self._spheres)))))
+        for frames, rows in owners:
+            end = start + len(rows)
+            if rows:
+                out.append(frames.torques_about_origins(rows, force[start:end], torque[start:end]))
+            start = end
+        return np.vstack(out)
 
-    def _inBodyIds(self, message):
-        return re.sub(r"\bcoupled body (\d+)", lambda m: f"body {self._ids[int(m.group(1))]}", message)
+    def _volumes(self, blocks):
+        """Volume of each coupled body [m^3], in the coupling's order."""
+        volumes = [group.system.mass(r) / O.bodies[i].mat.density
+                   for group, rows, ids in blocks for r, i in zip(rows, ids)]
+        volumes += [4.0 / 3.0 * math.pi * b.shape.radius ** 3 for _, b in self._spheres]
+        return np.array(volumes)
 
     # -- every YADE step ---------------------------------------------------------
     def applyLoads(self):

@@ -110,12 +110,45 @@ _RESTORED = (
 _YADE_KEYWORDS = ("label", "dead", "iterPeriod", "ompThreads")
 
 
+class BodyGroup:
+    """Bodies an engine owns, as other engines (the FluidEngine) couple them:
+    their YADE ``ids``, the ``system`` (a BlockSystem) holding their states in
+    the core's frame as the owner imposed them this step, the ``frames``
+    (YadeBodies) that turn loads about their centroids into loads about
+    YADE's body origins, and the ``owner``'s name for messages."""
+
+    def __init__(self, owner, ids, system, frames):
+        self.owner, self.ids, self.system, self.frames = owner, ids, system, frames
+
+
+def bodyProviders(engines):
+    """The engines of ``engines`` whose bodies other engines couple, in order."""
+    return [e for e in engines if getattr(e, "providesBodies", False)]
+
+
+def bodyGroups(engines):
+    """The BodyGroups of the providers in ``engines`` that have bodies, in order."""
+    return [g for g in (e.bodyGroup() for e in bodyProviders(engines)) if g is not None]
+
+
 class PluginEngine(_yw.PyRunner):
     """Base of rockscour's engines: registers itself and dispatches YADE's
     PyRunner call to :meth:`_run`. Subclasses set ``addsForces`` when they add
-    forces that NewtonIntegrator must integrate in the same step."""
+    forces that NewtonIntegrator must integrate in the same step, and
+    ``providesBodies`` when they own bodies that other engines couple
+    (:meth:`bodyGroup`, :meth:`criticalDt`): engines find each other that way
+    in O.engines, not by importing each other."""
 
     addsForces = False
+    providesBodies = False
+
+    def bodyGroup(self):
+        """The bodies this engine owns (:class:`BodyGroup`), or None when it has none yet."""
+        return None
+
+    def criticalDt(self):
+        """Largest O.dt this engine's bodies accept [s]."""
+        return float("inf")
 
     def __init__(self, **kw):
         yadeKw = {k: kw.pop(k) for k in _YADE_KEYWORDS if k in kw}
