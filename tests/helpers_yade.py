@@ -21,12 +21,19 @@ _sys.path.insert(0, {PLUGIN!r})
 from rockscour import *
 def report(**values):
     print({MARK!r} + _json.dumps(values), flush=True)
+def failure(action):
+    try:
+        action()
+    except Exception as e:
+        return str(e)
+    return None
 """
 
 
 def run_yade(script, tmp_path, threads=1, timeout=600, expect_failure=False):
-    """Run ``script`` (source text; ``report`` and ``from rockscour import *``
-    are predefined) in ``yade -n -j<threads> -x``; returns the merged reports.
+    """Run ``script`` (source text; ``report``, ``failure(action)`` (the message
+    of what action() raised, or None) and ``from rockscour import *`` are
+    predefined) in ``yade -n -j<threads> -x``; returns the merged reports.
     A script that raises fails the test with YADE's output, unless
     ``expect_failure`` (then the reports so far and the output are returned
     under '_output')."""

@@ -113,13 +113,6 @@ for ratio, period in ((0.4, 1), (1.0, 1), (2.5, 1), (0.4, 3), (2.5, 3)):
 
 def test_misuse_is_refused_naming_the_fix(tmp_path):
     r = run_yade("""
-def failure(action):
-    try:
-        action()
-    except Exception as e:
-        return str(e)
-    return None
-
 # tau <= 0.5: nearly no viscosity over a tiny time step
 O.engines = [FluidEngine(label='thin', shape=(8, 8, 8), dx=1e-3, nu=1e-15, fluidDt=1e-6)]
 O.dt = 1e-6
@@ -152,7 +145,8 @@ report(outside=failure(lambda: O.run(3, True)), outsideId=outside, outsideIter=O
     assert "tau must be > 0.5" in r["tau"] and "raise fluidDt or nu" in r["tau"]
     assert r["tauIter"] == r["firstRun"]
     print("reshape:", r["reshape"])
-    assert "water'.shape = (4, 4, 4) refused" in r["reshape"] and "only vtkDir and vtkPeriod" in r["reshape"]
+    assert "water'.shape = (4, 4, 4) refused" in r["reshape"]
+    assert "only buoyancy and vtkDir and vtkPeriod may change" in r["reshape"]
     assert r["shapeAfter"] == r["fluidShape"] == [8, 8, 8]
     assert r["sameShape"] is None and r["newPeriod"] is None
     assert r["insideRun"] is None and r["insideIter"] == 3
@@ -261,12 +255,6 @@ from rockscour.yade_engine import attributes
 
 def spelled(*models, leave=()):
     return sorted(p.spelled('engine') for m in models for p in _core.parameters(m) if p.name not in leave)
-
-def failure(action):
-    try:
-        action()
-    except Exception as e:
-        return str(e)
 
 report(fluid=sorted(attributes(FluidEngine)), fluidTables=spelled('fluid', 'coupling', 'fluid_engine'),
        blocks=sorted(attributes(BlockEngine)), blockTables=spelled('block_system', 'block_engine'),

@@ -48,6 +48,7 @@ struct Parameter {
   const char* lowerParameter = nullptr;  // the lower limit is this other parameter's value (checked together)
   const char* engineName = nullptr;      // YADE spelling when not the derived camelCase
   const char* why = "";                  // reason for the limit, appended to the refusal
+  bool changeable = false;               // may change once the model is built (output, per-exchange options)
 
   // -- declaring (constexpr, so tables are constants) ----------------------
   static constexpr Parameter numberOf(const char* name, const char* unit, double value, const char* doc) {
@@ -104,6 +105,7 @@ struct Parameter {
   constexpr Parameter mustGive() const { Parameter p = *this; p.required = true; return p; }
   constexpr Parameter engine(const char* n) const { Parameter p = *this; p.engineName = n; return p; }
   constexpr Parameter because(const char* reason) const { Parameter p = *this; p.why = reason; return p; }
+  constexpr Parameter changeableLater() const { Parameter p = *this; p.changeable = true; return p; }
 
   // -- using ----------------------------------------------------------------
   // The name as the user spells it.

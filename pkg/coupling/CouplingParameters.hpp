@@ -12,7 +12,8 @@ inline constexpr Parameter kCouplingParameterList[] = {
         .atLeast(0).engine("couplingMask"),
     Parameter::flagOf("buoyancy", false,
                       "add Archimedes' force -rho V g (g of the DEM's gravity) to each coupled body; for a fluid "
-                      "without gravity"),
+                      "without gravity")
+        .changeableLater(),
 };
 inline constexpr ParameterTable kCouplingParameters{"coupling", kCouplingParameterList};
 

@@ -70,7 +70,7 @@ int HydrodynamicCoupling::setStates(const RigidBodyAccessor& bodies) {
   const int n = size();
   require(bodies.size() == n, "coupling states: " + std::to_string(bodies.size()) + " bodies given, " +
                                   std::to_string(n) + " are coupled (one state per body)");
-  const double toVelocity = 1.0 / units_.velocity(), toSpin = units_.dt;
+  const double toVelocity = 1.0 / units_.velocity(), toSpin = 1.0 / units_.angularVelocity();
   const double maxMach = fluid_.settings().maxMach;
   const std::string maxMachName = lbm::kFluidParameters.at("max_mach").spelled(spelling_);
   const CoverageGrid& g = coverage_.grid();
@@ -129,7 +129,7 @@ void HydrodynamicCoupling::advance(long long steps) {
   const long long count = fluid_.solidLoadSteps();
   if (!count) return;
   const std::vector<double> loads = fluid_.solidLoads();
-  const double toForce = units_.force() / double(count), toTorque = toForce * units_.dx;
+  const double toForce = units_.force() / double(count), toTorque = units_.torque() / double(count);
   for (int b = 0; b < n; ++b)
     for (int a = 0; a < 3; ++a) {
       forces_[b][a] = loads[6 * b + a] * toForce;

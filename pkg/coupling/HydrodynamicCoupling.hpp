@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pkg/coupling/CouplingParameters.hpp"
 #include "pkg/coupling/RigidBodyAccessor.hpp"
 #include "pkg/coupling/SolidCoverage.hpp"
 #include "pkg/lbm/FluidLattice.hpp"
@@ -32,7 +33,7 @@ class HydrodynamicCoupling {
   // origin: lower corner of the fluid grid [m]; subsamples: chords per cell
   // and axis of the coverage integral (SolidCoverage).
   HydrodynamicCoupling(lbm::FluidLattice& fluid, const lbm::LatticeUnits& units, const Eigen::Vector3d& origin,
-                       int subsamples = 4);
+                       int subsamples = int(kCouplingParameters.at("subsamples").number));
 
   int addSphere(double radius);
   int addPolyhedron(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& offsets);

@@ -18,6 +18,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pkg/coupling/CouplingParameters.hpp"
+
 namespace rockscour::coupling {
 
 struct CoverageGrid {
@@ -25,7 +27,7 @@ struct CoverageGrid {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // lower corner of cell (0, 0, 0) [m]
   double dx = 1;                                     // cell size [m]
   std::array<bool, 3> periodic{true, true, true};    // bodies wrap across periodic axes
-  int subsamples = 4;                                // chords per cell along y and along z
+  int subsamples = int(kCouplingParameters.at("subsamples").number);  // chords per cell along y and along z
 };
 
 class SolidCoverage {

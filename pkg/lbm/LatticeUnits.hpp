@@ -49,6 +49,10 @@ struct LatticeUnits {
   double pressure() const { return rho * velocity() * velocity(); }  // [Pa] per lattice unit
   double viscosity() const { return dx * dx / dt; }            // [m^2/s] per lattice unit
   double force() const { return pressure() * dx * dx; }        // [N] per lattice unit
+  double torque() const { return force() * dx; }               // [N m] per lattice unit
+  double mass() const { return rho * dx * dx * dx; }           // [kg] per lattice unit
+  double momentum() const { return mass() * velocity(); }      // [kg m/s] per lattice unit
+  double angularVelocity() const { return 1.0 / dt; }          // [rad/s] per lattice unit
   // The lattice's equation of state p = cs^2 (rho - 1), cs^2 = 1/3: pressure
   // [Pa] relative to the reference state from a lattice density, and back.
   double pressureOfDensity(double rhoLattice) const { return (rhoLattice - 1.0) / 3.0 * pressure(); }

@@ -49,6 +49,13 @@ BlockMaterial materialFrom(const py::kwargs& kw, const std::string& owner) {
   return m;
 }
 
+std::string systemHelp() {
+  std::string help = "time_step [s] (0: set later, after the blocks); gravity [m/s^2]; damping: Cundall alpha in [0, 1)";
+  for (const Parameter& p : kBlockSystemParameters)
+    help += std::string("; ") + p.name + (*p.unit ? std::string(" [") + p.unit + "]" : std::string()) + ": " + p.doc;
+  return help + ".";
+}
+
 std::string materialHelp(const std::string& before, const std::string& after) {
   std::string help = before;
   for (const Parameter& p : kBlockMaterialParameters)
@@ -94,9 +101,7 @@ void bindBlockSystem(py::module_& m) {
            py::arg("time_step") = 0.0, py::arg("gravity") = Eigen::Vector3d(0, 0, -9.81), py::arg("damping") = 0.0,
            py::arg("verlet_margin") = kBlockSystemParameters.at("verlet_margin").number,
            py::arg("solver") = kBlockSystemParameters.at("solver").choice(0),
-           "time_step [s] (0: set later, after the blocks); gravity [m/s^2]; damping: Cundall alpha in [0, 1); "
-           "verlet_margin: collider skin [m] (< 0: 0.1 x mean bounding radius of the moving blocks); solver: 'dedicated' or 'glpk' "
-           "(reference, one thread).")
+           systemHelp().c_str())
       .def("add_shape", whenIdle("BlockSystem.add_shape", &BlockSystem::addShape), py::arg("block"),
            "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes.")
       .def("set_block_ids", whenIdle("BlockSystem.set_block_ids", &BlockSystem::setBlockIds), py::arg("ids"),

@@ -59,7 +59,7 @@ void bindCoupling(py::module_& m) {
              return SolidCoverage(g);
            }),
            py::arg("shape"), py::arg("origin"), py::arg("dx"), py::arg("periodic") = std::array<bool, 3>{true, true, true},
-           py::arg("subsamples") = 4)
+           py::arg("subsamples") = int(kCouplingParameters.at("subsamples").number))
       .def("update",
            [](SolidCoverage& s, const Points& centres, const Points& orientations) {
              return s.update(rows(centres, s.size(), "centres"), binding::toQuaternions(orientations, "orientations", s.size()));
@@ -95,7 +95,7 @@ void bindCoupling(py::module_& m) {
   py::class_<HydrodynamicCoupling>(m, "HydrodynamicCoupling",
                                    "Rigid bodies in a FluidLattice: partially saturated cells, force and torque.")
       .def(py::init<lbm::FluidLattice&, const lbm::LatticeUnits&, const Eigen::Vector3d&, int>(), py::arg("lattice"),
-           py::arg("units"), py::arg("origin"), py::arg("subsamples") = 4, py::keep_alive<1, 2>())
+           py::arg("units"), py::arg("origin"), py::arg("subsamples") = int(kCouplingParameters.at("subsamples").number), py::keep_alive<1, 2>())
       .def("add_sphere", &HydrodynamicCoupling::addSphere, py::arg("radius"))
       .def("add_polyhedron",
            [](HydrodynamicCoupling& c, const Points& normals, std::vector<double> offsets) {

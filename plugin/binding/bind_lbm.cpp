@@ -268,6 +268,10 @@ void bindLbm(py::module_& m) {
       .def_property_readonly("pressure", &LatticeUnits::pressure)
       .def_property_readonly("viscosity", &LatticeUnits::viscosity)
       .def_property_readonly("force", &LatticeUnits::force)
+      .def_property_readonly("torque", &LatticeUnits::torque)
+      .def_property_readonly("mass", &LatticeUnits::mass)
+      .def_property_readonly("momentum", &LatticeUnits::momentum)
+      .def_property_readonly("angular_velocity", &LatticeUnits::angularVelocity)
       .def("pressure_of_density", py::vectorize(&LatticeUnits::pressureOfDensity), py::arg("rho_lattice"),
            "pressure [Pa] relative to the reference state of a lattice density (p = (rho - 1) / 3, scaled)")
       .def("density_of_pressure", py::vectorize(&LatticeUnits::densityOfPressure), py::arg("pressure"),

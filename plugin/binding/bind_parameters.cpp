@@ -201,6 +201,8 @@ void bindParameters(py::module_& m) {
       .def_property_readonly("default_text", &defaultText, "the default as help shows it")
       .def_property_readonly("required", [](const Parameter& p) { return p.required; })
       .def_property_readonly("optional", [](const Parameter& p) { return p.optional; })
+      .def_property_readonly("changeable", [](const Parameter& p) { return p.changeable; },
+                             "may change once the model is built")
       .def("spelled", [](const Parameter& p, const std::string& s) { return p.spelled(spellingNamed(s)); },
            py::arg("spelling") = "python", "the name in 'python' (snake_case) or 'engine' (camelCase) spelling")
       .def("limits", [](const Parameter& p, const std::string& s) { return p.limits(spellingNamed(s)); },

@@ -7,9 +7,9 @@ namespace rockscour::binding {
 
 inline constexpr Parameter kFluidEngineOptionList[] = {
     Parameter::flagOf("coupling", true, "couple the blocks of the BlockEngines and YADE's spheres to the fluid"),
-    Parameter::textOf("vtk_dir", "", "directory of the ParaView output; '': no output"),
+    Parameter::textOf("vtk_dir", "", "directory of the ParaView output; '': no output").changeableLater(),
     Parameter::numberOf("vtk_period", "s", 0, "interval of the ParaView output in simulated time; 0: no output")
-        .atLeast(0),
+        .atLeast(0).changeableLater(),
 };
 inline constexpr ParameterTable kFluidEngineOptions{"FluidEngine options", kFluidEngineOptionList};
 

@@ -158,20 +158,23 @@ class Fluid:
         return tuple(self.origin[a] + (np.arange(n) + 0.5) * self.units.dx
                      for a, n in enumerate(self.shape))
 
-    def couple(self, subsamples=4):
+    def couple(self, subsamples=None):
         """A HydrodynamicCoupling of rigid bodies to this fluid (partially saturated
         cells, Noble & Torczynski 1998 with Holdych's weighting): add bodies with
         ``add_sphere(radius)`` / ``add_polyhedron(normals, offsets)``, then per
         exchange ``set_states(centres, orientations, velocities, angular_velocities)``
         (SI, world frame, quaternions w, x, y, z) and ``advance(steps)``; ``forces`` [N]
         and ``torques`` [N m, about the centres] are the means over those steps.
-        ``subsamples`` chords per cell and axis integrate the solid fraction."""
-        return _core.HydrodynamicCoupling(self.lattice, self.units, self.origin, int(subsamples))
+        ``subsamples`` chords per cell and axis integrate the solid fraction (None: the
+        coupling's default)."""
+        if subsamples is None:
+            return _core.HydrodynamicCoupling(self.lattice, self.units, self.origin)
+        subsamples = _core.check_parameter("coupling", "subsamples", subsamples, "subsamples")
+        return _core.HydrodynamicCoupling(self.lattice, self.units, self.origin, subsamples)
 
     def momentum(self):
         """Fluid momentum [kg m/s]: the sum of c f over the fluid cells (covered cells included)."""
-        scale = self.units.rho * self.units.dx ** 3 * self.units.velocity
-        return np.array(self.lattice.total_momentum()) * scale
+        return np.array(self.lattice.total_momentum()) * self.units.momentum
 
     def set_solid(self, mask):
         """Fixed solid cells: boolean array (nz, ny, nx), True = solid (no-slip).
@@ -247,7 +250,7 @@ class Fluid:
 
     def mass(self):
         """Fluid mass in the grid [kg]."""
-        return self.lattice.total_mass() * self.units.rho * self.units.dx ** 3
+        return self.lattice.total_mass() * self.units.mass
 
 
 Fluid.__doc__ += parameter_help("fluid", "python") + "\n"

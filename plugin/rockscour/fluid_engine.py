@@ -19,8 +19,6 @@ from .yade_engine import EngineError, PluginEngine, attributes, bodyGroups, body
 
 O = _yw.Omega()
 
-# Attributes that may change once the fluid exists (they steer output, or act per exchange).
-_OUTPUT_ATTRIBUTES = ("vtkDir", "vtkPeriod", "buoyancy")
 
 # Rounding slack when converting times to step counts: a time that is a whole number of fluid
 # steps up to floating point error counts as that number of steps.
@@ -43,7 +41,7 @@ class FluidEngine(PluginEngine):
     ``fluid`` is first read, e.g. to call ``water.fluid.initialise(...)`` or
     ``set_solid``); a bad setting (tau <= 0.5, a Mach number above
     ``maxMach``, an unknown boundary rule...) is refused then, naming the
-    attribute. From then on only ``vtkDir`` and ``vtkPeriod`` may change.
+    attribute. From then on only ``vtkDir``, ``vtkPeriod`` and ``buoyancy`` may change.
     ``gravity`` acts on the fluid only; NewtonIntegrator has its own.
 
     Time keeping: the fluid has its own time step ``fluidDt`` (or the one
@@ -102,14 +100,14 @@ class FluidEngine(PluginEngine):
     def _attributeChanged(self, name):
         if getattr(self, "_fluid", None) is None:
             return
-        if name in _OUTPUT_ATTRIBUTES or self.__dict__[name] == self._builtFrom[name]:
+        if name not in self._builtFrom or self.__dict__[name] == self._builtFrom[name]:
             return  # output: the next run writes with the new setting; the same value: nothing changes
         # Keep the value the fluid was built from, so the attributes keep describing the fluid.
         refused = self.__dict__[name]
         self.__dict__[name] = self._builtFrom[name]
         raise EngineError(f"{self.name}.{name} = {refused!r} refused: the fluid already exists (built at the "
                           f"first run or when .fluid was read) with {name} = {self._builtFrom[name]!r}; only "
-                          f"{' and '.join(_OUTPUT_ATTRIBUTES)} may change now. Set {name} before the first "
+                          f"{' and '.join(_changeable(type(self)))} may change now. Set {name} before the first "
                           f"run, or build a new FluidEngine")
 
     # -- what users call -------------------------------------------------
@@ -171,8 +169,8 @@ class FluidEngine(PluginEngine):
         except (ValueError, TypeError, RuntimeError) as e:
             raise EngineError(f"{self.name} cannot build its fluid: {e}") from None
         self._fluid = fluid
-        self._builtFrom = {name: getattr(self, name) for name in attributes(type(self))
-                           if name not in _OUTPUT_ATTRIBUTES}
+        self._builtFrom = {name: getattr(self, name) for name, a in attributes(type(self)).items()
+                           if not a.changeable}
         if self.coupling:
             self._bodies = CoupledBodies(fluid, self.subsamples, self.couplingMask)
 
@@ -272,6 +270,11 @@ class FluidEngine(PluginEngine):
                     f"{f', and {len(moving) - 1} more' if len(moving) > 1 else ''}: enlarge {self.name}.shape "
                     f"or move {self.name}.origin so the grid covers where the blocks go, or make the body "
                     f"fixed (O.bodies[{body}].dynamic = False)")
+
+
+def _changeable(cls):
+    """Attributes that may change once the fluid exists (declared so: output, per-exchange options)."""
+    return [name for name, a in attributes(cls).items() if a.changeable]
 
 
 def _point(p):

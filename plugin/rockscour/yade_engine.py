@@ -31,8 +31,8 @@ class Attribute:
     ValueError naming the limit. Made by :func:`declared` from the core's
     parameter tables, so each is declared once, in C++."""
 
-    def __init__(self, default, doc, unit="", check=None, limits=""):
-        self.default, self.unit, self.check = default, unit, check
+    def __init__(self, default, doc, unit="", check=None, limits="", changeable=False):
+        self.default, self.unit, self.check, self.changeable = default, unit, check, changeable
         self.__doc__ = f"{doc}{f' [{unit}]' if unit else ''}{f'; {limits}' if limits else ''} (default {default!r})"
 
     def __set_name__(self, owner, name):
@@ -69,7 +69,8 @@ def declared(*models, leave=()):
                 def check(spelled, value, model=model, parameter=p.name):
                     return _core.check_parameter(model, parameter, value, spelled, "engine")
 
-                attribute = Attribute(p.default, doc, p.unit, check, "" if limits == "a number" else limits)
+                attribute = Attribute(p.default, doc, p.unit, check, "" if limits == "a number" else limits,
+                                      p.changeable)
                 attribute.__set_name__(cls, name)
                 setattr(cls, name, attribute)
         return cls
