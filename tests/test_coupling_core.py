@@ -218,3 +218,38 @@ def test_block_resting_on_the_bed_keeps_its_drag():
         drags[lift] = c.forces[0, 0]
     print("drag resting / lifted half a cell:", drags, drags[0.0] / drags[0.5])
     assert drags[0.0] > 0 and 0.4 < drags[0.0] / drags[0.5] < 1.0
+
+
+def test_block_states_read_through_the_accessor_equal_the_arrays():
+    """The coupling reads a BlockSystem's blocks through an accessor (BlockSystemBodies): the
+    loads are bitwise those of the same states given as arrays; naming puts the caller's ids
+    (and spelling) in refusals, and a missing accessor is refused."""
+    from rockscour import blocks
+    system = blocks.BlockSystem(gravity=(0.0, 0.0, 0.0))
+    normals, offsets, _, _ = irregular_block()
+    shape = _core.ConvexBlock.from_planes(normals, offsets)
+    turn = rotation_quaternion((1, 2, 0), 0.4)
+    blocks.add_block(system, shape, system.add_material(), offset=(12.0, 11.0, 10.5), rotation=turn,
+                     velocity=(0.01, -0.005, 0.002), angular_velocity=(0.0, 0.002, 0.001))
+    loads = []
+    for through in ("arrays", "accessor"):
+        fluid = lattice_fluid((24, 22, 21), 0.8)
+        c = fluid.couple()
+        c.add_polyhedron(*system.body_planes(0))
+        if through == "arrays":
+            c.set_states(system.positions, system.orientations, system.velocities, system.angular_velocities)
+        else:
+            c.set_body_states([_core.BlockSystemBodies(system, [0])])
+        c.advance(5)
+        loads.append((c.forces.copy(), c.torques.copy()))
+    assert np.abs(loads[0][0]).max() > 0
+    assert np.array_equal(loads[0][0], loads[1][0]) and np.array_equal(loads[0][1], loads[1][1])
+    c.set_naming([42], "engine")
+    with pytest.raises(ValueError, match=r"^body 42 moves too fast.*> maxMach = 0.1"):
+        c.set_states(system.positions, system.orientations, np.array([[0.07, 0.0, 0.0]]), np.zeros((1, 3)))
+    with pytest.raises(ValueError, match="1 ids for 2 bodies|2 ids for 1 bodies"):
+        c.set_naming([1, 2])
+    with pytest.raises(ValueError, match="not None"):
+        c.set_body_states([None])
+    with pytest.raises(ValueError, match="row 3 is not a block"):
+        _core.BlockSystemBodies(system, [3])

@@ -76,6 +76,23 @@ def test_values_are_checked_by_kind():
     refused(lambda: check("fluid", "shape", (4, 0, 4), "shape"), "whole numbers of cells >= 1")
     refused(lambda: check("fluid", "nu", None, "nu"), "nu = None", "a number > 0")
     assert check("fluid", "dt", None, "dt") is None  # optional: not given
+    assert check("fluid", "les", 1.0, "les") is True and check("fluid", "les", 0, "les") is False
+    refused(lambda: check("fluid", "stop_mach", 0.0, "stop_mach"), "stop_mach = 0", "in (max_mach, 1]")
+    refused(lambda: check("coupling", "mask", 1e30, "mask"), "mask = 1e+30", "whole number")
+    refused(lambda: check("fluid", "shape", (4, 2 ** 31, 4), "shape"), "whole numbers of cells")
+    refused(lambda: check("fluid", "dt", 1e-3, "dt", "engin"), "spelling = 'engin'", "'python' or 'engine'")
+
+
+def test_positional_parameters_follow_the_declaration_order():
+    by_name = Fluid((4, 4, 4), dx=1e-3, nu=2e-6, rho=998.0, dt=1e-4)
+    by_position = Fluid((4, 4, 4), 1e-3, (0.0, 0.0, 0.0), 2e-6, 998.0, 1e-4)
+    assert by_position.units.tau == by_name.units.tau and by_position.units.rho == 998.0
+    with pytest.raises(TypeError, match="nu twice"):
+        Fluid((4, 4, 4), 1e-3, (0.0, 0.0, 0.0), 2e-6, nu=1e-6, dt=1e-4)
+    system = BlockSystem()
+    system.add_material(2700.0, 1e9)
+    with pytest.raises(TypeError, match="density twice"):
+        system.add_material(2700.0, density=2600.0)
 
 
 def test_block_materials_take_the_declared_parameters():
@@ -97,6 +114,8 @@ def test_block_ids_name_blocks_in_messages():
     b = blocks.add_block(system, blocks.box(1, 1, 1), m)
     system.time_step = 1e-5
     system.set_block_ids([17, 23])
+    with pytest.raises(ValueError, match="shape = 99"):
+        system.add_block(99, m, (0.0, 0.0, 0.0))  # refused: the blocks and their names stay
     with pytest.raises(_core.BlockDivergenceError, match="bodies 17 and 23"):
         system.step(1)  # two blocks at one pose
     refused(lambda: system.set_block_ids([1]), "1 ids for 2 blocks")

@@ -263,6 +263,8 @@ report(fluid=sorted(attributes(FluidEngine)), fluidTables=spelled('fluid', 'coup
        density=failure(lambda: BlockMat(density=0)),
        stop=failure(lambda: FluidEngine(shape=(4, 4, 4), dx=1e-3, fluidDt=1e-4, maxMach=0.3, stopMach=0.2).fluid),
        unset=failure(lambda: FluidEngine(dx=1e-3, fluidDt=1e-4).fluid),
+       face=failure(lambda: FluidEngine(shape=(4, 4, 4), dx=1e-2, nu=1e-3, fluidDt=1e-2,
+                                        boundaries={'z-': 'no_slip', 'z+': ('moving_wall', (0.07, 0, 0))}).fluid),
        doc=FluidEngine.__doc__, matDoc=BlockMat.__doc__)
 """, tmp_path)
     assert r["fluid"] == r["fluidTables"] and r["blocks"] == r["blockTables"] and r["mat"] == r["matTable"]
@@ -272,6 +274,8 @@ report(fluid=sorted(attributes(FluidEngine)), fluidTables=spelled('fluid', 'coup
     assert "BlockMat.density = 0 kg/m^3" in r["density"]
     assert "cannot build its fluid: stopMach = 0.2 must be finite and lie in (maxMach = 0.3, 1]" in r["stop"]
     assert "shape is not set" in r["unset"]
+    assert "boundaries: face z+ velocity has lattice Mach" in r["face"] and "> maxMach = 0.1" in r["face"]
+    assert "lower fluidDt or the velocity" in r["face"] and "max_mach" not in r["face"]
     for line in ("fluidDt(=None)\n    lattice Boltzmann time step; None: set by uLattice and uRef [s]; > 0",
                  "stopMach(=0.5)", "in (maxMach, 1]", "couplingMask(=0)", "vtkPeriod(=0.0)"):
         assert line in r["doc"], line

@@ -66,8 +66,8 @@ std::string Parameter::limits(Spelling s) const {
   const bool hasLower = lowerParameter || std::isfinite(lower), hasUpper = std::isfinite(upper);
   const std::string low = lowerParameter ? camelOrSnake(lowerParameter, s) : formatted(lower);
   if (hasLower && hasUpper)
-    return "in " + std::string(lowerOpen ? "(" : "[") + low + ", " + formatted(upper) + (upperOpen ? ")" : "]");
-  if (hasLower) return std::string(lowerOpen ? "> " : ">= ") + low;
+    return "in " + std::string(lowerOpen || lowerParameter ? "(" : "[") + low + ", " + formatted(upper) + (upperOpen ? ")" : "]");
+  if (hasLower) return std::string(lowerOpen || lowerParameter ? "> " : ">= ") + low;
   if (hasUpper) return std::string(upperOpen ? "< " : "<= ") + formatted(upper);
   return "a number";
 }
@@ -77,9 +77,9 @@ std::string Parameter::camelOrSnake(const char* other, Spelling s) {
 }
 
 void Parameter::check(double value, const std::string& spelledName, Spelling s) const {
-  const bool whole = kind != ParameterKind::Whole || value == std::floor(value);
-  const bool inside = std::isfinite(value) && whole &&
-                      (lowerParameter || (lowerOpen ? value > lower : value >= lower)) &&
+  // Whole numbers only where a double holds them exactly (|n| <= 2^53).
+  const bool whole = kind != ParameterKind::Whole || (value == std::floor(value) && std::fabs(value) <= 0x1p53);
+  const bool inside = std::isfinite(value) && whole && (lowerOpen ? value > lower : value >= lower) &&
                       (upperOpen ? value < upper : value <= upper);
   if (inside) return;
   const std::string range = limits(s);
@@ -90,12 +90,11 @@ void Parameter::check(double value, const std::string& spelledName, Spelling s) 
 }
 
 void Parameter::checkAbove(double value, double lowerValue, const std::string& spelledName, Spelling s) const {
-  const bool inside = std::isfinite(value) && (lowerOpen ? value > lowerValue : value >= lowerValue) &&
-                      (upperOpen ? value < upper : value <= upper);
+  const bool inside = std::isfinite(value) && value > lowerValue && (upperOpen ? value < upper : value <= upper);
   if (inside) return;
   const std::string other = camelOrSnake(lowerParameter, s);
   throw std::invalid_argument(spelledName + " = " + withUnit(value, unit) + " must be finite and lie in " +
-                              (lowerOpen ? "(" : "[") + other + " = " + formatted(lowerValue) + ", " + formatted(upper) +
+                              "(" + other + " = " + formatted(lowerValue) + ", " + formatted(upper) +
                               (upperOpen ? ")" : "]") + (*why ? std::string(": ") + why : std::string()));
 }
 

@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 namespace rockscour {
 
@@ -96,9 +97,11 @@ struct Parameter {
   constexpr Parameter atLeast(double v) const { Parameter p = *this; p.lower = v, p.lowerOpen = false; return p; }
   constexpr Parameter below(double v) const { Parameter p = *this; p.upper = v, p.upperOpen = true; return p; }
   constexpr Parameter atMost(double v) const { Parameter p = *this; p.upper = v, p.upperOpen = false; return p; }
+  // The lower limit is another parameter's value (open), checked where both are known
+  // (checkAbove); `above`/`atLeast` may add a fixed limit below it, checked alone.
   constexpr Parameter aboveParameter(const char* other) const {
     Parameter p = *this;
-    p.lowerParameter = other, p.lowerOpen = true;
+    p.lowerParameter = other;
     return p;
   }
   constexpr Parameter orNone() const { Parameter p = *this; p.optional = true; return p; }
@@ -135,7 +138,7 @@ class ParameterTable {
  public:
   template <class Row, std::size_t N>
   constexpr ParameterTable(const char* model, const Row (&rows)[N])
-      : model(model), rows_(rows), stride_(sizeof(Row)), count(N) {}
+      : model(model), rows_(rows), row_(&parameterOf<Row>), count(N) {}
 
   const char* model;
 
@@ -152,9 +155,7 @@ class ParameterTable {
   };
 
   std::size_t size() const { return count; }
-  const Parameter& operator[](std::size_t i) const {
-    return *static_cast<const Parameter*>(static_cast<const void*>(static_cast<const char*>(rows_) + i * stride_));
-  }
+  const Parameter& operator[](std::size_t i) const { return row_(rows_, i); }
   Iterator begin() const { return {this, 0}; }
   Iterator end() const { return {this, count}; }
   std::size_t indexOf(const Parameter& p) const;
@@ -169,8 +170,19 @@ class ParameterTable {
   void check(std::string_view name, double value, Spelling s) const { at(name).check(value, at(name).spelled(s), s); }
 
  private:
+  template <class Row>
+  static const Parameter& parameterOf(const void* rows, std::size_t i) {
+    const Row& row = static_cast<const Row*>(rows)[i];
+    if constexpr (std::is_same_v<Row, Parameter>) {
+      return row;
+    } else {
+      static_assert(std::is_same_v<decltype(Row::parameter), Parameter>,
+                    "a table's rows are Parameters, or structs with a Parameter member `parameter`");
+      return row.parameter;
+    }
+  }
   const void* rows_;
-  std::size_t stride_;
+  const Parameter& (*row_)(const void*, std::size_t);
 
  public:
   std::size_t count;

@@ -62,6 +62,13 @@ int HydrodynamicCoupling::addPolyhedron(const std::vector<Eigen::Vector3d>& norm
   return coverage_.addPolyhedron(normals, offsets);
 }
 
+void HydrodynamicCoupling::setNaming(std::vector<long long> ids, Spelling spelling) {
+  require(ids.empty() || int(ids.size()) == size(), "coupling naming: " + std::to_string(ids.size()) + " ids for " +
+                                                        std::to_string(size()) + " bodies (one per body, or none)");
+  bodyIds_ = std::move(ids);
+  spelling_ = spelling;
+}
+
 std::string HydrodynamicCoupling::bodyName(int b) const {
   return b < int(bodyIds_.size()) ? "body " + std::to_string(bodyIds_[b]) : "coupled body " + std::to_string(b);
 }
@@ -104,7 +111,8 @@ int HydrodynamicCoupling::setStates(const RigidBodyAccessor& bodies) {
       m << bodyName(b) << " moves too fast for the fluid: its fastest surface point has lattice speed "
         << speed << " (Mach " << std::sqrt(3.0) * speed << ") > " << maxMachName << " = " << maxMach
         << " (|v| = " << velocity.norm() << " m/s, |w| = " << spin.norm()
-        << " rad/s). Lower the fluid time step (or raise " << maxMachName << ", at most 0.4)";
+        << " rad/s). Lower the fluid time step (or raise " << maxMachName << ", at most "
+        << lbm::kFluidParameters.at("max_mach").upper << ")";
       throw std::invalid_argument(m.str());
     }
   }

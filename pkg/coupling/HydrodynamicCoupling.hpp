@@ -47,10 +47,7 @@ class HydrodynamicCoupling {
   int setStates(const RigidBodyAccessor& bodies);
   // How messages name body b (the caller's ids, YADE's body ids; without:
   // "coupled body b") and the fluid's parameters (Spelling).
-  void setNaming(std::vector<long long> ids, Spelling spelling) {
-    bodyIds_ = std::move(ids);
-    spelling_ = spelling;
-  }
+  void setNaming(std::vector<long long> ids, Spelling spelling);
   // Advance the fluid with the bodies held at their states; the loads are
   // the mean over these steps.
   void advance(long long steps);

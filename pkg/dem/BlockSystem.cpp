@@ -98,7 +98,6 @@ void BlockSystem::updateJoints() {
 int BlockSystem::addBlock(int shape, int material, const Eigen::Vector3d& position,
                           const Eigen::Quaterniond& orientation, const Eigen::Vector3d& velocity,
                           const Eigen::Vector3d& angularVelocity, bool fixed) {
-  blockIds_.clear();
   if (shape < 0 || shape >= int(shapes_.size()))
     throw std::invalid_argument("shape = " + std::to_string(shape) + " is not a shape of this system (0.." +
                                 std::to_string(int(shapes_.size()) - 1) + ")");
@@ -112,6 +111,7 @@ int BlockSystem::addBlock(int shape, int material, const Eigen::Vector3d& positi
                                 "(orientation a non-zero quaternion)");
   const BlockShape& s = shapes_[shape];
   const double density = materials_[material].density;
+  blockIds_.clear();  // the caller names the new set again
   shapeIndex_.push_back(shape);
   materialIndex_.push_back(material);
   fixed_.push_back(fixed ? 1 : 0);
@@ -598,13 +598,13 @@ void keepRenumbered(std::vector<T>& values, const std::vector<int>& newIndex) {
 }  // namespace
 
 void BlockSystem::removeBlocks(std::vector<int> blocks) {
-  blockIds_.clear();
   std::vector<int> newIndex(size(), 0);
   for (int b : blocks) {
     if (b < 0 || b >= size())
       throw std::invalid_argument("block = " + std::to_string(b) + " is not in 0.." + std::to_string(size() - 1));
     newIndex[b] = -1;
   }
+  blockIds_.clear();  // the caller names the new set again
   for (int b = 0, next = 0; b < size(); ++b)
     if (newIndex[b] >= 0) newIndex[b] = next++;
   keepRenumbered(shapeIndex_, newIndex);

@@ -8,6 +8,7 @@
 #include <array>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -38,12 +39,18 @@ inline constexpr Parameter kBlockSystemParameterList[] = {
 };
 inline constexpr ParameterTable kBlockSystemParameters{"block system", kBlockSystemParameterList};
 
+// The solver a name of the `solver` parameter stands for (refuses other names).
+inline OverlapSolver overlapSolverNamed(std::string_view name) {
+  kBlockSystemParameters.at("solver").choiceIndex(name, "solver");
+  return name == "glpk" ? OverlapSolver::Glpk : OverlapSolver::Dedicated;
+}
+
 struct BlockSystemSettings {
   double timeStep = 0;                                       // dt [s]; 0 = not set yet
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);    // [m/s^2]
   double damping = 0;                                        // Cundall local damping alpha [-], in [0, 1)
   double verletMargin = kBlockSystemParameters.at("verlet_margin").number;  // collider skin [m]; < 0: automatic
-  OverlapSolver solver = OverlapSolver::Dedicated;           // Glpk: reference, single thread
+  OverlapSolver solver = overlapSolverNamed(kBlockSystemParameters.at("solver").choice(0));  // Glpk: reference, single thread
 };
 
 // What a contact did this step (world frame).

@@ -71,10 +71,14 @@ void FluidLattice::validate() const {
           "tau = " + std::to_string(s.tau) +
               " is not allowed: the relaxation time must be finite and > 0.5 "
               "(lattice viscosity (tau - 1/2)/3 must be positive)");
-  for (double g : s.gravity) require(std::isfinite(g), "gravity must be finite");
-  kFluidParameters.check("c_wale", s.cWale, Spelling::Python);
-  kFluidParameters.check("max_mach", s.maxMach, Spelling::Python);
-  kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, "stop_mach", Spelling::Python);
+  // Named as the caller spells them (FluidSettings::spelling: a FluidEngine's camelCase).
+  const Spelling spelling = s.spelling;
+  const auto name = [&](const char* n) { return kFluidParameters.at(n).spelled(spelling); };
+  for (double g : s.gravity) require(std::isfinite(g), name("gravity") + " must be finite");
+  kFluidParameters.check("c_wale", s.cWale, spelling);
+  kFluidParameters.check("max_mach", s.maxMach, spelling);
+  kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, name("stop_mach"), spelling);
+  const std::string faces = name("boundaries") + ": ";
   {
     std::ostringstream density;
     density << "divergence_density_max = " << s.densityMax << " must be finite and > 1";
@@ -83,7 +87,7 @@ void FluidLattice::validate() const {
   for (int a = 0; a < 3; ++a) {
     const bool lo = s.box.face[2 * a].type == FaceType::Periodic;
     const bool hi = s.box.face[2 * a + 1].type == FaceType::Periodic;
-    require(lo == hi, std::string("face ") + faceNames[lo ? 2 * a : 2 * a + 1] +
+    require(lo == hi, faces + "face " + faceNames[lo ? 2 * a : 2 * a + 1] +
                           " is periodic but " + faceNames[lo ? 2 * a + 1 : 2 * a] +
                           " is not: periodic faces come in pairs");
   }
@@ -91,16 +95,16 @@ void FluidLattice::validate() const {
     const auto& r = s.box.face[face];
     double u2 = 0;
     for (double v : r.velocity) {
-      require(std::isfinite(v), std::string("velocity of face ") + faceNames[face] + " must be finite");
+      require(std::isfinite(v), faces + "velocity of face " + faceNames[face] + " must be finite");
       u2 += v * v;
     }
     const double mach = std::sqrt(3.0 * u2);
-    require(mach <= s.maxMach, std::string("face ") + faceNames[face] + " velocity has lattice Mach " +
-                                   std::to_string(mach) + " > max_mach = " +
-                                   std::to_string(s.maxMach) +
-                                   " (compressibility error grows as Ma^2; lower dt or the velocity)");
+    require(mach <= s.maxMach, faces + "face " + faceNames[face] + " velocity has lattice Mach " +
+                                   std::to_string(mach) + " > " + name("max_mach") + " = " +
+                                   std::to_string(s.maxMach) + " (compressibility error grows as Ma^2; lower " +
+                                   name("dt") + " or the velocity)");
     require(std::isfinite(r.density) && r.density > 0,
-            std::string("outlet density of face ") + faceNames[face] + " must be finite and > 0");
+            faces + "outlet density of face " + faceNames[face] + " must be finite and > 0");
   }
 }
 

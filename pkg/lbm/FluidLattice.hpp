@@ -21,11 +21,21 @@ enum class CollisionModel { BGK, MRT };
 // Weight B of the solid operator in a partially saturated cell (PartialSaturation.hpp).
 enum class SolidWeighting { Holdych, Linear };
 
+// What a name of the `collision` / `solid_weighting` parameter stands for (refuses other names).
+inline CollisionModel collisionModelNamed(std::string_view name) {
+  kFluidParameters.at("collision").choiceIndex(name, "collision");
+  return name == "bgk" ? CollisionModel::BGK : CollisionModel::MRT;
+}
+inline SolidWeighting solidWeightingNamed(std::string_view name) {
+  kFluidParameters.at("solid_weighting").choiceIndex(name, "solid_weighting");
+  return name == "linear" ? SolidWeighting::Linear : SolidWeighting::Holdych;
+}
+
 struct FluidSettings {
   LatticeShape shape;
-  CollisionModel collision = CollisionModel::MRT;
+  CollisionModel collision = collisionModelNamed(kFluidParameters.at("collision").choice(0));
   double tau = 0.6;                     // relaxation time of the molecular viscosity [-]
-  bool les = false;                     // WALE subgrid model on/off
+  bool les = kFluidParameters.at("les").number != 0;  // WALE subgrid model on/off
   double cWale = kFluidParameters.at("c_wale").number;  // WALE constant Cw [-]
   std::array<double, 3> gravity{0, 0, 0};  // body acceleration [lattice]
   BoxBoundaries<Real> box;              // face rules, default all periodic
@@ -34,7 +44,8 @@ struct FluidSettings {
   double maxMach = kFluidParameters.at("max_mach").number;
   double stopMach = kFluidParameters.at("stop_mach").number;  // lattice Mach number that stops a run [-]
   double densityMax = 1e3;  // density [lattice] that stops a run (DivergenceError) [-]
-  SolidWeighting solidWeighting = SolidWeighting::Holdych;  // moving solids' B(eps, tau)
+  SolidWeighting solidWeighting = solidWeightingNamed(kFluidParameters.at("solid_weighting").choice(0));  // moving solids' B(eps, tau)
+  Spelling spelling = Spelling::Python;  // how refusals name the parameters: as the caller spells them
 };
 
 // Thrown by step() when a cell's density or velocity runs away.

@@ -39,7 +39,7 @@ inline constexpr Parameter kFluidParameterList[] = {
         .because("beyond it the weakly compressible lattice Boltzmann equation no longer models incompressible flow"),
     Parameter::numberOf("stop_mach", "", 0.5,
                         "lattice Mach number of a cell that stops a run with DivergenceError")
-        .aboveParameter("max_mach").atMost(1),
+        .above(0).aboveParameter("max_mach").atMost(1),
     Parameter::choiceOf("solid_weighting", "holdych|linear",
                         "weight B of moving solids in partly covered cells: 'holdych' (B = eps (tau - 1/2) / "
                         "((1 - eps) + tau - 1/2)) or 'linear' (B = eps; for tau near 1/2, where Holdych's B "

@@ -23,8 +23,9 @@ FluidSetup makeFluidSetup(const ParameterValues& v, const PhysicalFaces& faces) 
   FluidSettings& s = out.settings;
   const auto cells = v.cells("shape");
   s.shape.nx = cells[0], s.shape.ny = cells[1], s.shape.nz = cells[2];
-  s.collision = v.text("collision") == "mrt" ? CollisionModel::MRT : CollisionModel::BGK;
-  s.solidWeighting = v.text("solid_weighting") == "holdych" ? SolidWeighting::Holdych : SolidWeighting::Linear;
+  s.collision = collisionModelNamed(v.text("collision"));
+  s.solidWeighting = solidWeightingNamed(v.text("solid_weighting"));
+  s.spelling = spelling;
   s.tau = out.units.tau;
   s.les = v.flag("les");
   s.cWale = v.number("c_wale");

@@ -46,7 +46,8 @@ LatticeUnits makeLatticeUnits(const PhysicalFluid& p, Spelling spelling) {
       m << say("lattice Mach number {u_ref} {dt}/{dx} sqrt(3) = ") << u.mach << " exceeds " << name("max_mach")
         << " = " << p.maxMach
         << say(": the compressibility error grows as Ma^2 (about 1% at 0.1); lower {dt} or {u_lattice}, "
-               "or raise {max_mach} (at most 0.4)");
+               "or raise {max_mach} (at most ")
+        << table.at("max_mach").upper << ")";
       throw std::invalid_argument(m.str());
     }
   }

@@ -34,16 +34,23 @@ py::array_t<double> quaternionsToArray(const std::vector<Eigen::Quaterniond>& q)
   return out;
 }
 
-OverlapSolver solverNamed(const std::string& name) {
-  kBlockSystemParameters.at("solver").choiceIndex(name, "solver");  // refuses other names
-  return name == "glpk" ? OverlapSolver::Glpk : OverlapSolver::Dedicated;
-}
 
 // A material from keywords of the block-material table (snake_case), the
 // others at their declared defaults.
-BlockMaterial materialFrom(const py::kwargs& kw, const std::string& owner) {
+// Positional arguments stand for the parameters in declaration order.
+BlockMaterial materialFrom(const py::args& args, const py::kwargs& kw, const std::string& owner) {
+  if (args.size() > kBlockMaterialParameters.size())
+    throw py::type_error(owner + " takes at most " + std::to_string(kBlockMaterialParameters.size()) +
+                         " material parameters, " + std::to_string(args.size()) + " given");
+  py::dict given;
+  for (std::size_t i = 0; i < args.size(); ++i) given[kBlockMaterialParameters[i].name] = args[i];
+  for (auto item : kw) {
+    if (given.contains(item.first))
+      throw py::type_error(owner + " got " + std::string(py::str(item.first)) + " twice (by position and by name)");
+    given[item.first] = item.second;
+  }
   ParameterValues values(kBlockMaterialParameters, Spelling::Python);
-  binding::setValues(values, kw, owner);
+  binding::setValues(values, given, owner);
   BlockMaterial m;
   for (const BlockMaterialField& f : kBlockMaterialFields) m.*f.field = values.number(f.parameter.name);
   return m;
@@ -93,7 +100,7 @@ void bindBlockSystem(py::module_& m) {
              s.gravity = g;
              s.damping = damping;
              s.verletMargin = margin;
-             s.solver = solverNamed(solver);
+             s.solver = overlapSolverNamed(solver);
              auto sys = std::make_unique<BlockSystem>(s);
              if (dt != 0) sys->setTimeStep(dt);  // 0: set later; anything else is checked
              return sys;
@@ -108,15 +115,16 @@ void bindBlockSystem(py::module_& m) {
            "How messages name the blocks: one id per block (e.g. YADE body ids: 'body 17'), or [] for their "
            "indices ('block 2'). Adding or removing blocks clears them.")
       .def("add_material",
-           [](BlockSystem& s, const py::kwargs& kw) {
+           [](BlockSystem& s, const py::args& args, const py::kwargs& kw) {
              RunGuard::requireIdle(&s, "BlockSystem.add_material");
-             return s.addMaterial(materialFrom(kw, "BlockSystem.add_material"));
+             return s.addMaterial(materialFrom(args, kw, "BlockSystem.add_material"));
            },
-           materialHelp("Keywords (any, the others at their defaults): ", "Returns the material index.").c_str())
+           materialHelp("Parameters, by name or in this order (the others at their defaults): ",
+                        "Returns the material index.").c_str())
       .def("set_material",
-           [](BlockSystem& s, int index, const py::kwargs& kw) {
+           [](BlockSystem& s, int index, const py::args& args, const py::kwargs& kw) {
              RunGuard::requireIdle(&s, "BlockSystem.set_material");
-             s.setMaterial(index, materialFrom(kw, "BlockSystem.set_material"));
+             s.setMaterial(index, materialFrom(args, kw, "BlockSystem.set_material"));
            },
            py::arg("index"),
            materialHelp("Replace material `index`; keywords as add_material: ", "Blocks keep their masses.").c_str())
@@ -151,9 +159,9 @@ void bindBlockSystem(py::module_& m) {
                     [](const BlockSystem& s) { return s.settings().solver == OverlapSolver::Glpk ? "glpk" : "dedicated"; },
                     [](BlockSystem& s, const std::string& n) {
                       RunGuard::requireIdle(&s, "BlockSystem.solver");
-                      s.setSolver(solverNamed(n));
+                      s.setSolver(overlapSolverNamed(n));
                     },
-                    "Overlap LP solver: 'dedicated' (default) or 'glpk' (reference, one thread).")
+                    kBlockSystemParameters.at("solver").doc)
       .def("step",
            [](BlockSystem& s, long long steps) {
              if (steps < 0) throw std::invalid_argument("steps = " + std::to_string(steps) + " must be >= 0");

@@ -9,6 +9,7 @@
 #include "pkg/coupling/HydrodynamicCoupling.hpp"
 #include "plugin/binding/arrays.hpp"
 #include "plugin/binding/bindings.hpp"
+#include "plugin/binding/parameters.hpp"
 
 namespace py = pybind11;
 using namespace rockscour;
@@ -114,6 +115,8 @@ void bindCoupling(py::module_& m) {
            "States (SI) of all bodies for the coming fluid steps; returns how many bodies were re-covered.")
       .def("set_body_states",
            [](HydrodynamicCoupling& c, const std::vector<const RigidBodyAccessor*>& parts) {
+             for (const RigidBodyAccessor* p : parts)
+               if (!p) throw std::invalid_argument("set_body_states: parts must be accessors, not None");
              return c.setStates(ConcatenatedBodies(parts));
            },
            py::arg("parts"),
@@ -121,7 +124,7 @@ void bindCoupling(py::module_& m) {
            "in the order the bodies were added; returns how many bodies were re-covered.")
       .def("set_naming",
            [](HydrodynamicCoupling& c, std::vector<long long> ids, const std::string& spelling) {
-             c.setNaming(std::move(ids), spelling == "engine" ? Spelling::Engine : Spelling::Python);
+             c.setNaming(std::move(ids), spellingNamed(spelling));
            },
            py::arg("ids"), py::arg("spelling") = "python",
            "How refusals name the bodies (e.g. YADE body ids, one per body) and the fluid's parameters "

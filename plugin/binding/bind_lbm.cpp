@@ -150,8 +150,7 @@ void bindLbm(py::module_& m) {
       .def("face", [](const FluidSettings& s, int face) {
              if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
              return s.box.face[face]; })
-      .def_readwrite("stop_mach", &FluidSettings::stopMach,
-                     "lattice Mach number that stops a run with DivergenceError (default 0.5, in (max_mach, 1])")
+      .def_readwrite("stop_mach", &FluidSettings::stopMach, kFluidParameters.at("stop_mach").doc)
       .def_readwrite("divergence_density_max", &FluidSettings::densityMax,
                      "lattice density that stops a run with DivergenceError (default 1000, > 1)");
 
@@ -303,7 +302,7 @@ void bindLbm(py::module_& m) {
   m.def("fluid_setup",
         [](const py::dict& values, const std::vector<PhysicalFace>& faces, const std::string& spelling,
            const std::string& owner) {
-          ParameterValues v(kFluidParameters, spelling == "engine" ? Spelling::Engine : Spelling::Python);
+          ParameterValues v(kFluidParameters, spellingNamed(spelling));
           setValues(v, values, owner);
           if (faces.size() != numFaces) throw std::invalid_argument("faces: one PhysicalFace per face, six");
           PhysicalFaces rules;

@@ -34,12 +34,6 @@ const std::map<std::string, const ParameterTable*>& tables() {
   return all;
 }
 
-Spelling spellingNamed(const std::string& name) {
-  if (name == "python") return Spelling::Python;
-  if (name == "engine") return Spelling::Engine;
-  throw std::invalid_argument("spelling = '" + name + "' must be 'python' or 'engine'");
-}
-
 bool isInstance(py::handle value, const char* module, const char* type) {
   return py::isinstance(value, py::module_::import(module).attr(type));
 }
@@ -63,7 +57,7 @@ std::array<double, 3> triple(py::handle value, const std::string& spelled, const
     py::object item = items[a];
     if (!isReal(item)) refuse(spelled, value, must);
     out[a] = item.cast<double>();
-    if (!std::isfinite(out[a]) || (whole && (out[a] != std::floor(out[a]) || out[a] < 1)))
+    if (!std::isfinite(out[a]) || (whole && (out[a] != std::floor(out[a]) || out[a] < 1 || out[a] > 2147483647.0)))
       refuse(spelled, value, must);
   }
   return out;
@@ -112,6 +106,12 @@ const char* kindName(ParameterKind k) {
 
 }  // namespace
 
+Spelling spellingNamed(const std::string& name) {
+  if (name == "python") return Spelling::Python;
+  if (name == "engine") return Spelling::Engine;
+  throw std::invalid_argument("spelling = '" + name + "' must be 'python' or 'engine'");
+}
+
 const ParameterTable& parameterTable(const std::string& model) {
   const auto it = tables().find(model);
   if (it == tables().end()) {
@@ -139,7 +139,8 @@ py::object checkedValue(const Parameter& p, py::handle value, const std::string&
     }
     case ParameterKind::Flag: {
       const bool numpyBool = py::hasattr(value, "dtype") && py::str(value.attr("dtype").attr("kind")).cast<std::string>() == "b";
-      const bool zeroOrOne = isInstance(value, "numbers", "Integral") && (value.cast<long long>() == 0 || value.cast<long long>() == 1);
+      // 0 and 1 (1.0, numpy's 1) stand for False and True, as Python's `in (True, False)` takes them.
+      const bool zeroOrOne = isReal(value) && (value.cast<double>() == 0 || value.cast<double>() == 1);
       if (!(py::isinstance<py::bool_>(value) || numpyBool || zeroOrOne)) refuse(spelled, value, "True or False");
       return py::bool_(value.cast<bool>());
     }

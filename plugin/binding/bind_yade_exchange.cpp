@@ -56,79 +56,90 @@ T heldValue(PyObject* state, PyObject* name) {
 // core's frames, and their loads back in YADE's.
 class YadeBodies : public RigidBodyAccessor {
  public:
+  struct Body {
+    py::object state;
+    Eigen::Vector3d offset;
+    Eigen::Quaterniond turn;
+    bool oriented = true;
+    // the last read, in the core's frame
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), centroid = Eigen::Vector3d::Zero();
+    Eigen::Vector3d velocity = Eigen::Vector3d::Zero(), spin = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  };
+
   // A body: its State, the centroid c in its body frame [m] and the turn q0
-  // (w, x, y, z) from its body frame to the core's frame.
-  void append(py::object state, const Eigen::Vector3d& offset, const Eigen::Vector4d& turn) {
-    states_.push_back(std::move(state));
-    offset_.push_back(offset);
-    turn_.emplace_back(turn[0], turn[1], turn[2], turn[3]);
-    resize();
+  // (w, x, y, z) from its body frame to the core's frame. `oriented` false:
+  // a sphere, whose orientation the core takes as the identity (a spinning
+  // sphere covers the same cells). Its state is read now.
+  void append(py::object state, const Eigen::Vector3d& offset, const Eigen::Vector4d& turn, bool oriented) {
+    Body body{std::move(state), offset, Eigen::Quaterniond(turn[0], turn[1], turn[2], turn[3]), oriented};
+    readInto(body);
+    bodies_.push_back(std::move(body));
   }
   // Keep only `rows` (ascending), in that order.
   void keep(const std::vector<int>& rows) {
-    std::vector<py::object> states;
-    std::vector<Eigen::Vector3d> offset;
-    std::vector<Eigen::Quaterniond> turn;
+    std::vector<Body> kept;
     for (int r : rows) {
       if (r < 0 || r >= size()) throw std::invalid_argument("keep: row " + std::to_string(r) + " is not a body");
-      states.push_back(states_[r]);
-      offset.push_back(offset_[r]);
-      turn.push_back(turn_[r]);
+      kept.push_back(bodies_[r]);
     }
-    states_.swap(states), offset_.swap(offset), turn_.swap(turn);
-    resize();
+    bodies_.swap(kept);
   }
-  int size() const override { return int(states_.size()); }
+  int size() const override { return int(bodies_.size()); }
+  // True while every body still has the State object it was added with.
+  bool holds(const py::sequence& states) const {
+    if (py::len(states) != bodies_.size()) return false;
+    for (std::size_t b = 0; b < bodies_.size(); ++b)
+      if (py::object(states[b]).ptr() != bodies_[b].state.ptr()) return false;
+    return true;
+  }
 
   // Read every State now and convert it to the core's frame.
   void read() {
+    for (Body& b : bodies_) readInto(b);
+  }
+  // The accessor: the states of the last read.
+  Eigen::Vector3d centre(int b) const override { return bodies_[b].centroid; }
+  Eigen::Quaterniond orientation(int b) const override { return bodies_[b].orientation; }
+  Eigen::Vector3d velocity(int b) const override { return bodies_[b].velocity; }
+  Eigen::Vector3d angularVelocity(int b) const override { return bodies_[b].spin; }
+  template <class T>
+  std::vector<T> each(T Body::*field) const {
+    std::vector<T> out;
+    out.reserve(bodies_.size());
+    for (const Body& b : bodies_) out.push_back(b.*field);
+    return out;
+  }
+
+  // A torque about body b's centroid (at the last read) about its YADE origin.
+  Eigen::Vector3d torqueAboutOrigin(int b, const Eigen::Vector3d& force, const Eigen::Vector3d& torque) const {
+    return torque + (bodies_[b].centroid - bodies_[b].origin).cross(force);
+  }
+  // Centroid of each body relative to its origin, in the core's frame (n, 3).
+  std::vector<Eigen::Vector3d> centroidOffsets() const {
+    std::vector<Eigen::Vector3d> out;
+    for (const Body& b : bodies_) out.push_back(b.turn.conjugate() * b.offset);
+    return out;
+  }
+
+
+ private:
+  static void readInto(Body& b) {
     // Interned once and never freed: no Py_DECREF at exit, after the interpreter is gone.
     static PyObject* const pos = PyUnicode_InternFromString("pos");
     static PyObject* const ori = PyUnicode_InternFromString("ori");
     static PyObject* const vel = PyUnicode_InternFromString("vel");
     static PyObject* const angVel = PyUnicode_InternFromString("angVel");
-    for (int b = 0; b < size(); ++b) {
-      PyObject* state = states_[b].ptr();
-      origin_[b] = heldValue<Eigen::Vector3d>(state, pos);
-      const Eigen::Quaterniond bodyToWorld = heldValue<Eigen::Quaterniond>(state, ori);
-      const Eigen::Vector3d v = heldValue<Eigen::Vector3d>(state, vel);
-      spin_[b] = heldValue<Eigen::Vector3d>(state, angVel);
-      centroid_[b] = origin_[b] + bodyToWorld.normalized() * offset_[b];
-      orientation_[b] = bodyToWorld * turn_[b];
-      velocity_[b] = v + spin_[b].cross(centroid_[b] - origin_[b]);
-    }
+    PyObject* state = b.state.ptr();
+    b.origin = heldValue<Eigen::Vector3d>(state, pos);
+    const Eigen::Quaterniond bodyToWorld = heldValue<Eigen::Quaterniond>(state, ori);
+    const Eigen::Vector3d v = heldValue<Eigen::Vector3d>(state, vel);
+    b.spin = heldValue<Eigen::Vector3d>(state, angVel);
+    b.centroid = b.origin + bodyToWorld.normalized() * b.offset;
+    b.orientation = b.oriented ? bodyToWorld * b.turn : Eigen::Quaterniond::Identity();
+    b.velocity = v + b.spin.cross(b.centroid - b.origin);
   }
-  // The accessor: the states of the last read().
-  Eigen::Vector3d centre(int b) const override { return centroid_[b]; }
-  Eigen::Quaterniond orientation(int b) const override { return orientation_[b]; }
-  Eigen::Vector3d velocity(int b) const override { return velocity_[b]; }
-  Eigen::Vector3d angularVelocity(int b) const override { return spin_[b]; }
-  const std::vector<Eigen::Vector3d>& centres() const { return centroid_; }
-  const std::vector<Eigen::Quaterniond>& orientations() const { return orientation_; }
-  const std::vector<Eigen::Vector3d>& velocities() const { return velocity_; }
-  const std::vector<Eigen::Vector3d>& spins() const { return spin_; }
-
-  // A torque about body b's centroid (at the last read) about its YADE origin.
-  Eigen::Vector3d torqueAboutOrigin(int b, const Eigen::Vector3d& force, const Eigen::Vector3d& torque) const {
-    return torque + (centroid_[b] - origin_[b]).cross(force);
-  }
-  // Centroid of each body relative to its origin, in the core's frame (n, 3).
-  std::vector<Eigen::Vector3d> centroidOffsets() const {
-    std::vector<Eigen::Vector3d> out(size());
-    for (int b = 0; b < size(); ++b) out[b] = turn_[b].conjugate() * offset_[b];
-    return out;
-  }
-
- private:
-  void resize() {
-    const std::size_t n = states_.size();
-    origin_.resize(n), centroid_.resize(n), velocity_.resize(n), spin_.resize(n), orientation_.resize(n);
-  }
-  std::vector<py::object> states_;
-  std::vector<Eigen::Vector3d> offset_;
-  std::vector<Eigen::Quaterniond> turn_;
-  std::vector<Eigen::Vector3d> origin_, centroid_, velocity_, spin_;
-  std::vector<Eigen::Quaterniond> orientation_;
+  std::vector<Body> bodies_;
 };
 
 // BlockEngine's step: impose the bodies' states on the system, compute the
@@ -139,7 +150,9 @@ py::tuple exchange(BlockSystem& system, YadeBodies& bodies, double elapsed, long
     throw std::invalid_argument("exchange: " + std::to_string(bodies.size()) + " YADE bodies for " +
                                 std::to_string(system.size()) + " blocks (one per block)");
   bodies.read();
-  system.imposeStates(bodies.centres(), bodies.orientations(), bodies.velocities(), bodies.spins(), step);
+  using Body = YadeBodies::Body;
+  system.imposeStates(bodies.each(&Body::centroid), bodies.each(&Body::orientation), bodies.each(&Body::velocity),
+                      bodies.each(&Body::spin), step);
   system.computeContactForces(elapsed);  // with the GIL: Kokkos is shared between YADE's threads
   py::list rows, forces, torques;
   for (int b = 0; b < system.size(); ++b) {
@@ -164,8 +177,11 @@ void bindYadeExchange(py::module_& m) {
       "their loads back about YADE's body origins. One per engine.")
       .def(py::init<>())
       .def("append", &YadeBodies::append, py::arg("state"), py::arg("offset"), py::arg("turn"),
+           py::arg("oriented") = true,
            "A body: its YADE State, its centroid in its body frame [m] and the turn (w, x, y, z) from its body "
-           "frame to the core's frame.")
+           "frame to the core's frame; oriented=False: a sphere (orientation taken as the identity). Read now.")
+      .def("holds", &YadeBodies::holds, py::arg("states"),
+           "True while the bodies' States are these objects, in this order.")
       .def("keep", &YadeBodies::keep, py::arg("rows"), "Keep only these rows (ascending).")
       .def("read", &YadeBodies::read, "Read the States now.")
       .def("__len__", &YadeBodies::size)

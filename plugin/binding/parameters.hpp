@@ -10,6 +10,9 @@
 
 namespace rockscour::binding {
 
+// "python" (snake_case) or "engine" (YADE camelCase); anything else is refused.
+Spelling spellingNamed(const std::string& name);
+
 // The table of a model: "fluid", "block_material", "block_system", "coupling",
 // "fluid_engine", "block_engine".
 const ParameterTable& parameterTable(const std::string& model);

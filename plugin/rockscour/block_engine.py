@@ -177,8 +177,6 @@ class BlockEngine(PluginEngine):
             changed = True
         if candidates:
             changed |= self._takeIn(bodies, candidates)
-        if changed:
-            self._system.set_block_ids(self._ids)  # the core's messages name YADE's body ids
         self._scanned, self._live = length, live
         return changed
 
@@ -193,19 +191,24 @@ class BlockEngine(PluginEngine):
         for name in ("_ids", "_bodies", "_states", "_dynamic"):
             setattr(self, name, [getattr(self, name)[r] for r in keep])
         self._frames.keep(keep)
+        self._system.set_block_ids(self._ids)  # the core's messages name YADE's body ids
         return True
 
     def _takeIn(self, bodies, candidates):
         tracked = set(self._ids)
         added = False
-        for i in candidates:
-            b = bodies[i]
-            if b is None or i in tracked or (self.mask and not (b.mask & self.mask)):
-                continue
-            self._refuseMismatch(i, b)
-            if isinstance(b.shape, _yw.Polyhedra):  # with a BlockMat: a block
-                self._addBlock(i, b)
-                added = True
+        try:
+            for i in candidates:
+                b = bodies[i]
+                if b is None or i in tracked or (self.mask and not (b.mask & self.mask)):
+                    continue
+                self._refuseMismatch(i, b)
+                if isinstance(b.shape, _yw.Polyhedra):  # with a BlockMat: a block
+                    self._addBlock(i, b)
+                    added = True
+        finally:  # the blocks added before a refused body are named too
+            if added:
+                self._system.set_block_ids(self._ids)  # the core's messages name YADE's body ids
         return added
 
     def _refuseMismatch(self, i, b):
@@ -246,7 +249,11 @@ class BlockEngine(PluginEngine):
     def _materialIndex(self, mat):
         if id(mat) not in self._materials:
             parameters = mat.parameters()
-            self._materials[id(mat)] = (self._system.add_material(**parameters), mat, parameters)
+            try:
+                index = self._system.add_material(**parameters)
+            except ValueError as e:  # YADE's density is set without a check
+                raise EngineError(f"{self.name}: BlockMat {mat.label!r}: {e}") from None
+            self._materials[id(mat)] = (index, mat, parameters)
         return self._materials[id(mat)][0]
 
     def _syncMaterials(self):
@@ -254,7 +261,10 @@ class BlockEngine(PluginEngine):
         for key, (index, mat, parameters) in self._materials.items():
             if mat.parameters() != parameters:
                 now = mat.parameters()
-                self._system.set_material(index, **now)
+                try:
+                    self._system.set_material(index, **now)
+                except ValueError as e:
+                    raise EngineError(f"{self.name}: BlockMat {mat.label!r}: {e}") from None
                 self._materials[key] = (index, mat, now)
                 self._dt = None
 

@@ -93,14 +93,14 @@ def parameter_help(model, spelling="python"):
     return "\n".join(lines)
 
 
-def _signature(model, positional):
-    """The call signature of a front end of ``model``: ``positional`` first, the rest keyword-only."""
+def _signature(model, required):
+    """The call signature of a front end of ``model``, its parameters in declaration order
+    (``required``: no default)."""
     import inspect
     parameters = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
     for p in _core.parameters(model):
-        kind = inspect.Parameter.POSITIONAL_OR_KEYWORD if p.name in positional else inspect.Parameter.KEYWORD_ONLY
-        default = inspect.Parameter.empty if p.name == positional[0] else p.default
-        parameters.append(inspect.Parameter(p.name, kind, default=default))
+        default = inspect.Parameter.empty if p.name in required else p.default
+        parameters.append(inspect.Parameter(p.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=default))
     return inspect.Signature(parameters)
 
 
@@ -114,8 +114,16 @@ class Fluid:
 
 """
 
-    def __init__(self, shape, dx=None, **parameters):
-        given = dict(parameters, shape=shape)
+    def __init__(self, shape, dx=None, *more, **parameters):
+        # positional arguments stand for the parameters in declaration order
+        names = [p.name for p in _core.parameters("fluid")]
+        if len(more) > len(names) - 2:
+            raise TypeError(f"Fluid takes at most {len(names)} parameters, {len(more) + 2} given")
+        given = dict(zip(names[2:], more))
+        twice = set(given) & set(parameters)
+        if twice:
+            raise TypeError(f"Fluid got {', '.join(sorted(twice))} twice (by position and by name)")
+        given.update(parameters, shape=shape)
         if dx is not None:
             given["dx"] = dx
         self._build(given, "python", "Fluid")
@@ -254,4 +262,4 @@ class Fluid:
 
 
 Fluid.__doc__ += parameter_help("fluid", "python") + "\n"
-Fluid.__init__.__signature__ = _signature("fluid", positional=("shape", "dx"))
+Fluid.__init__.__signature__ = _signature("fluid", required=("shape",))

@@ -28,7 +28,7 @@ class BlockMat(_yw.Material):
     bonded (BlockEngine.bondContacts()) and lost at its first failure. Two
     materials in contact combine stiffnesses by the harmonic mean and
     strengths by the weaker side. ``density`` [kg/m^3] is YADE's Material
-    attribute (default here the block material's, 2600)."""
+    attribute (default here the block material table's)."""
 
     def __init__(self, density=None, label="", **kw):
         density = _DENSITY.default if density is None else density

@@ -33,7 +33,7 @@ class CoupledBodies:
         self._key = None
         self._ids = []            # body ids in the coupling's order
         self._spheres = []        # (id, body) of the coupled spheres
-        self._sphereFrames = _core.YadeBodies()  # their States (centre = origin, no turn)
+        self._sphereFrames = _core.YadeBodies()  # their States (see _framesOfSpheres)
         self._scanned = -1        # len(O.bodies) at the last sphere scan
         self._loads = {}          # body id -> (force, torque about the body origin), held between exchanges
 
@@ -81,10 +81,9 @@ class CoupledBodies:
             for row in rows:
                 normals, offsets = group.system.body_planes(row)
                 c.add_polyhedron(normals, offsets)
-        self._sphereFrames = _core.YadeBodies()
         for _, b in self._spheres:
             c.add_sphere(b.shape.radius)
-            self._sphereFrames.append(b.state, _NO_OFFSET, _NO_TURN)
+        self._sphereFrames = self._framesOfSpheres()
         self._ids = [i for _, _, ids in blocks for i in ids] + [i for i, _ in self._spheres]
         c.set_naming(self._ids, "engine")  # refusals name YADE's body ids and the engine's attributes
         self._coupling = c
@@ -103,6 +102,8 @@ class CoupledBodies:
             self._loads = {}
             advance(self._fluid.run, steps)
             return
+        if not self._sphereFrames.holds([b.state for _, b in self._spheres]):
+            self._sphereFrames = self._framesOfSpheres()  # a State replaced: read the new one
         self._sphereFrames.read()
         parts = [_core.BlockSystemBodies(group.system, rows) for group, rows, _ in blocks] + [self._sphereFrames]
         self._coupling.set_body_states(parts)
@@ -123,6 +124,13 @@ class CoupledBodies:
             force = force - self._fluid.units.rho * self._volumes(blocks)[:, None] * np.asarray(buoyancy)[None, :]
         torque = self._aboutOrigins(blocks, force, torque)
         self._loads = {i: (tuple(f), tuple(t)) for i, f, t in zip(self._ids, force.tolist(), torque.tolist())}
+
+    def _framesOfSpheres(self):
+        """The spheres' States: centre = origin, orientation not used (a spinning sphere covers the same cells)."""
+        frames = _core.YadeBodies()
+        for _, b in self._spheres:
+            frames.append(b.state, _NO_OFFSET, _NO_TURN, oriented=False)
+        return frames
 
     def _aboutOrigins(self, blocks, force, torque):
         """Torques about the centres of mass made torques about YADE's body origins, by each owner's frames."""
