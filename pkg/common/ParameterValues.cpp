@@ -71,11 +71,6 @@ std::optional<double> ParameterValues::optionalNumber(std::string_view name) con
   return v.none ? std::nullopt : std::optional<double>(v.number);
 }
 
-int ParameterValues::choice(std::string_view name) const {
-  const Parameter& p = table_->at(name);
-  return p.choiceIndex(text(name), p.spelled(spelling_));
-}
-
 std::array<double, 3> ParameterValues::vector(std::string_view name) const {
   return value(name, ParameterKind::Vector).vector;
 }
@@ -86,7 +81,5 @@ std::array<int, 3> ParameterValues::cells(std::string_view name) const {
 }
 
 const std::string& ParameterValues::text(std::string_view name) const { return value(name, ParameterKind::Text).text; }
-
-bool ParameterValues::given(std::string_view name) const { return values_[row(name)].given; }
 
 }  // namespace rockscour

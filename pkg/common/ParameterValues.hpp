@@ -33,11 +33,9 @@ class ParameterValues {
   double number(std::string_view name) const;                  // Number, Whole, Flag (0/1)
   std::optional<double> optionalNumber(std::string_view name) const;  // Number.orNone()
   bool flag(std::string_view name) const { return number(name) != 0; }
-  int choice(std::string_view name) const;                     // index in the choices
   std::array<double, 3> vector(std::string_view name) const;   // Vector, Cells
   std::array<int, 3> cells(std::string_view name) const;
   const std::string& text(std::string_view name) const;        // Text, Choice
-  bool given(std::string_view name) const;
 
  private:
   struct Value {

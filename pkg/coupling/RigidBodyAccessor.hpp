@@ -5,6 +5,7 @@
 // (body -> world), velocity and angular velocity, SI units, world frame.
 // Loads go back in the same convention: force [N] and torque about the
 // centre of mass [N m], world frame.
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,17 +33,16 @@ class RigidBodyArrays : public RigidBodyAccessor {
       : centres_(std::move(centres)),
         orientations_(std::move(orientations)),
         velocities_(std::move(velocities)),
-        spins_(std::move(spins)) {}
+        spins_(std::move(spins)) {
+    if (orientations_.size() != centres_.size() || velocities_.size() != centres_.size() ||
+        spins_.size() != centres_.size())
+      throw std::invalid_argument("rigid body arrays: one centre, orientation, velocity and angular velocity per body");
+  }
   int size() const override { return int(centres_.size()); }
   Eigen::Vector3d centre(int b) const override { return centres_[b]; }
   Eigen::Quaterniond orientation(int b) const override { return orientations_[b]; }
   Eigen::Vector3d velocity(int b) const override { return velocities_[b]; }
   Eigen::Vector3d angularVelocity(int b) const override { return spins_[b]; }
-  // Rows missing from one of the arrays: the count the others must match.
-  bool consistent() const {
-    return orientations_.size() == centres_.size() && velocities_.size() == centres_.size() &&
-           spins_.size() == centres_.size();
-  }
 
  private:
   std::vector<Eigen::Vector3d> centres_;
