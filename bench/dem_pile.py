@@ -7,18 +7,23 @@ dt = half the critical one, Cundall damping 0.3) for `settle` simulated seconds,
 then the stiffness is raised in steps of sqrt(10) (60 steps each) to its real value, and
 `timed` steps are timed at the real stiffness.
 
-YADE pile: the 1000-block pile that bench/peer_yade_polyhedra.py settled and
-timed in YADE (bench/results/peer_yade_pile_settled.npz: corners, positions,
-velocities), loaded as it is, same stiffness (YADE's volumetric
-kn_Y = young/2 = kn/A_REF N/m^3 equals our jkn: both give F = jkn * V), same
-dt, damping and friction; YADE's numbers from peer_yade_polyhedra.json.
+YADE pile: the pile bench/peer_yade_polyhedra.py settled in YADE
+(bench/results/peer_yade_pile_settled.npz: global corners, velocities, walls),
+loaded as it is by both codes in this run: ours, and YADE Polyhedra
+(`yade -n -j1 -x bench/peer_yade_polyhedra.py --cases pile --from-npz ...`,
+one thread), same stiffness (YADE's volumetric kn_Y = young/2 = kn/A_REF N/m^3
+equals our jkn: both give F = jkn * V), same dt, damping and friction. Rows
+are labelled with the pile's block count as read from the file.
 
 usage: bench/dem_pile.py [--quick] [--sizes 100 1000 10000] [--thread-counts 1 2]
+                         [--yade-steps 30] [--no-yade-pile]
 """
 import argparse
 import json
 import math
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -31,7 +36,7 @@ import dem_scenes  # noqa: E402
 MAT = dem_scenes.MATERIAL
 JKN = MAT["kn"] / dem_scenes.A_REF  # Pa/m: same face-face stiffness as kn [N/m] on A_REF
 PEER_NPZ = common.RESULTS / "peer_yade_pile_settled.npz"
-PEER_JSON = common.RESULTS / "peer_yade_polyhedra.json"
+PEER_SCRIPT = Path(__file__).resolve().parent / "peer_yade_polyhedra.py"
 
 
 def material_args(jkn):
@@ -108,7 +113,20 @@ def yade_pile():
         blocks.add_block(system, blocks.ConvexBlock.from_vertices(d["vertices"][off[i]:off[i + 1]]), mat,
                          velocity=d["vel"][i])
     system.time_step = dt_for(system, JKN)
-    return system, {"source": str(PEER_NPZ.name), "yade_time": float(d["time"])}
+    return system, {"source": str(PEER_NPZ.name), "yade_time": float(d["time"]), "blocks": int(d["n"])}
+
+
+def yade_peer_pile(steps):
+    """YADE Polyhedra on the same pile file, one thread, in this run: its 'pile' record, or
+    {'error': why}."""
+    yade = shutil.which("yade")
+    if yade is None:
+        return {"error": "yade not on PATH"}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "peer.json"
+        res, err = common.run_json_command([yade, "-n", "-j1", "-x", PEER_SCRIPT, "--cases", "pile", "--from-npz",
+                                            PEER_NPZ, "--timed-steps", steps, "--out", out], 1, out, timeout=3600)
+    return {"error": err} if res is None else {**res["pile"], "yade_version": res.get("yade_version")}
 
 
 def time_steps(system, timed):
@@ -135,7 +153,7 @@ def worker(args):
               f"{info['settle_wall_s'] or 0:.0f} s, {info['settled_by']})", flush=True)
     if PEER_NPZ.exists() and not args.no_yade_pile:
         system, info = yade_pile()
-        rows.append({"pile": "YADE's settled 1000", "blocks": 1000, "threads": threads, **info,
+        rows.append({"pile": f"YADE's settled pile, {info['blocks']} blocks", "threads": threads, **info,
                      **time_steps(system, args.timed)})
         print(f"  YADE's pile, {threads} thr: {rows[-1]['steps_per_s']:.1f} steps/s, {rows[-1]['contacts']} contacts",
               flush=True)
@@ -154,8 +172,9 @@ def plot(rows, versus, png_path):
         ax[1].semilogx([r["blocks"] for r in own], [r["us_per_contact_step"] for r in own], "o-",
                        label=f"rockscour, {threads} thr")
     if versus:
-        ax[0].loglog([1000], [versus["yade_steps_per_s"]], "s", label="YADE Polyhedra, 1 thr (its pile)")
-        ax[1].semilogx([1000], [versus["yade_us_per_contact_step"]], "s", label="YADE Polyhedra, 1 thr")
+        n = versus["blocks"]
+        ax[0].loglog([n], [versus["yade_steps_per_s"]], "s", label="YADE Polyhedra, 1 thr (its pile)")
+        ax[1].semilogx([n], [versus["yade_us_per_contact_step"]], "s", label="YADE Polyhedra, 1 thr")
         ax[1].set_yscale("log")
     ax[0].set_xlabel("blocks")
     ax[0].set_ylabel("steps / s")
@@ -177,6 +196,7 @@ def main():
     p.add_argument("--thread-counts", type=int, nargs="+", default=[2, 1],
                    help="the first settles the piles (so 2 first: faster)")
     p.add_argument("--no-yade-pile", action="store_true")
+    p.add_argument("--yade-steps", type=int, default=30, help="steps YADE Polyhedra times on its pile")
     args = p.parse_args()
     if args.worker_json:
         return worker(args)
@@ -195,12 +215,17 @@ def main():
     common.print_table(rows, columns, title="rockscour block DEM, settled piles")
     payload = {"rows": rows, "load": load.result(), "caveat": common.load_caveat(load.result())}
     versus = None
-    if PEER_JSON.exists():
-        yade = json.loads(PEER_JSON.read_text())["pile"]
-        same = {r["threads"]: r for r in rows if r["pile"].startswith("YADE")}
-        if 1 in same:
+    same = {r["threads"]: r for r in rows if r["pile"].startswith("YADE")}
+    if 1 in same:
+        print(f"YADE Polyhedra, 1 thread, {args.yade_steps} steps on the same pile file ...", flush=True)
+        yade = yade_peer_pile(args.yade_steps)
+        payload["yade_polyhedra"] = yade
+        if "error" in yade:
+            print(f"  YADE Polyhedra did not run: {yade['error']}")
+        else:
             ours = same[1]
-            versus = {"yade_steps_per_s": yade["steps_per_s"], "yade_contacts": yade["touching_contacts"],
+            versus = {"blocks": ours["blocks"], "yade_blocks": yade["n_blocks"],
+                      "yade_steps_per_s": yade["steps_per_s"], "yade_contacts": yade["touching_contacts"],
                       "yade_us_per_contact_step": yade["us_per_contact_step"],
                       "ours_steps_per_s": ours["steps_per_s"], "ours_contacts": ours["contacts"],
                       "ours_us_per_contact_step": ours["us_per_contact_step"],
@@ -208,7 +233,7 @@ def main():
                       "speedup_per_contact": yade["us_per_contact_step"] / ours["us_per_contact_step"]}
             if 2 in same:
                 versus["speedup_steps_2_threads"] = same[2]["steps_per_s"] / yade["steps_per_s"]
-            print("versus YADE Polyhedra on its own settled 1000-block pile, 1 thread:")
+            print(f"versus YADE Polyhedra on the same {ours['blocks']}-block pile, this run, 1 thread each:")
             for k, v in versus.items():
                 print(f"  {k}: {v:.4g}")
     payload["versus_yade"] = versus

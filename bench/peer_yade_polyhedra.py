@@ -88,6 +88,9 @@ def parse():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--state", default=os.path.join(RESULTS, "peer_yade_pile_settled.yade.gz"))
     ap.add_argument("--resettle", action="store_true")
+    ap.add_argument("--from-npz", default=None,
+                    help="pile: build the settled pile from this .npz (save_pile_npz's layout: global "
+                         "vertices, velocities, walls) instead of --state, so both codes start from one file")
     ap.add_argument("--settle-soft", type=float, default=100.0, help="kn / kn_settle")
     ap.add_argument("--settle-max-steps", type=int, default=4000)
     ap.add_argument("--settle-max-s", type=float, default=1500.0, help="wall-time cap of the settle")
@@ -259,10 +262,30 @@ def save_pile_npz(path, ids, wall_ids, scene):
                         time=O.time, seed=scene["params"]["seed"], n=scene["params"]["n"])
 
 
+def pile_from_npz(path):
+    """The pile save_pile_npz wrote, as YADE Polyhedra: walls fixed, blocks from their
+    global vertices (YADE finds centroid and principal frame) with their velocities."""
+    O.reset()
+    d = np.load(path)
+    mat = dem_scenes.MATERIAL
+    mid = make_mat(mat["kn"], mat["ks_over_kn"], math.radians(mat["friction_deg"]), mat["density"], "rock")
+    for lo, hi in zip(d["walls_lo"], d["walls_hi"]):
+        O.bodies.append(utils.polyhedron([vec(p) for p in dem_scenes.box_vertices(lo, hi)], fixed=True, material=mid))
+    off = d["offsets"]
+    for i in range(int(d["n"])):
+        b = utils.polyhedron([vec(p) for p in d["vertices"][off[i]:off[i + 1]]], material=mid)
+        b.state.vel = vec(d["vel"][i])
+        O.bodies.append(b)
+    engines(1.0, 0.3, mat["gravity"], 0.05 * dem_scenes.pile(int(d["n"]), seed=int(d["seed"]))["params"]["size"])
+
+
 def run_pile(args):
     res = {"scene": "dem_scenes.pile(n=%d, seed=%d)" % (args.n, args.seed)}
     mat = dem_scenes.MATERIAL
-    if args.resettle or not os.path.exists(args.state):
+    if args.from_npz:
+        pile_from_npz(args.from_npz)
+        res["settle_reused"] = args.from_npz
+    elif args.resettle or not os.path.exists(args.state):
         res["settle"] = settle_pile(args, res)
         res["settle_reused"] = False
     else:

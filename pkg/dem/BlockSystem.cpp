@@ -14,6 +14,25 @@ namespace rockscour::dem {
 namespace {
 
 using HostPolicy = Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace>;
+// Pairs cost from a box test (apart) to two LPs and a clipping (touching), and
+// touching pairs cluster in the pair order: equal static halves left one of
+// two threads idle for a third of the loop (1.37x on a 10^4 pile).
+using BalancedPolicy = Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace, Kokkos::Schedule<Kokkos::Dynamic>>;
+constexpr int kPairChunk = 32;
+
+// Smallest index in [0, count) where `fails` holds, or count: a serial pass
+// that raises at its first failure gives the same message after this.
+template <class Predicate>
+std::size_t firstWhere(std::size_t count, const Predicate& fails) {
+  std::size_t first = count;  // Kokkos::Min starts each thread from the largest size_t
+  Kokkos::parallel_reduce(
+      "rockscour::dem::first_failure", HostPolicy(0, count),
+      [&](std::size_t i, std::size_t& lowest) {
+        if (i < lowest && fails(i)) lowest = i;
+      },
+      Kokkos::Min<std::size_t>(first));
+  return std::min(first, count);
+}
 
 // One thread's buffers for the pair being computed (pair frame).
 struct PairScratch {
@@ -314,6 +333,59 @@ void BlockSystem::updatePairs() {
   pairs_ = fresh;
   pairState_ = std::move(kept);
   pairOut_.assign(pairs_.size(), {});
+  incidencesCurrent_ = false;
+}
+
+void BlockSystem::updateIncidences() {
+  const int n = size();
+  incidenceStart_.assign(std::size_t(n) + 1, 0);
+  for (const auto& [a, b] : pairs_) {
+    ++incidenceStart_[a + 1];
+    ++incidenceStart_[b + 1];
+  }
+  for (int b = 0; b < n; ++b) incidenceStart_[b + 1] += incidenceStart_[b];
+  incidences_.resize(2 * pairs_.size());
+  std::vector<int> fill(incidenceStart_.begin(), incidenceStart_.end() - 1);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {  // ascending p: each block's list is in pair order
+    incidences_[fill[pairs_[p].first]++] = int(2 * p);
+    incidences_[fill[pairs_[p].second]++] = int(2 * p + 1);
+  }
+  incidencesCurrent_ = true;
+}
+
+void BlockSystem::sumForces() {
+  if (!incidencesCurrent_ || int(incidenceStart_.size()) != size() + 1) updateIncidences();
+  const std::size_t bad = firstWhere(pairs_.size(), [&](std::size_t p) {
+    const PairOutput& out = pairOut_[p];
+    return out.active && !(out.force.force.allFinite() && out.forcePoint.allFinite());
+  });
+  if (bad < pairs_.size()) {
+    const PairOutput& out = pairOut_[bad];
+    const auto [a, b] = pairs_[bad];
+    throw BlockSystemDivergence("contact of " + pairName(a, b) + " at step " + std::to_string(iteration_) +
+                                    " has a non-finite force (clearance " + fmt(out.geometry.clearance) +
+                                    " m, overlap volume " + fmt(out.volume) + " m^3, depth " +
+                                    fmt(out.geometry.depth) + " m)",
+                                iteration_, fixed_[a] ? b : a);
+  }
+  Kokkos::parallel_for("rockscour::dem::sum_forces", HostPolicy(0, size()), [&](int b) {
+    Eigen::Vector3d force = fixed_[b] ? Eigen::Vector3d::Zero() : Eigen::Vector3d(mass_[b] * settings_.gravity);
+    Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+    for (int k = incidenceStart_[b]; k < incidenceStart_[b + 1]; ++k) {
+      const PairOutput& out = pairOut_[incidences_[k] >> 1];
+      if (!out.active) continue;
+      const Eigen::Vector3d& f = out.force.force;
+      if (incidences_[k] & 1) {  // B: the force acts on it as reported
+        force += f;
+        torque += out.armB.cross(f);
+      } else {
+        force -= f;
+        torque -= out.armA.cross(f);
+      }
+    }
+    force_[b] = force;
+    torque_[b] = torque;
+  });
 }
 
 void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
@@ -339,8 +411,12 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
   thread_local PairScratch local;
   const PlaneSpan planesA = planesAround(a, origin, local.offsetsA), planesB = planesAround(b, origin, local.offsetsB);
   const bool warm = state.basis[0] >= 0;
-  ContactGeometry g = computeContactGeometry(planesA, planesB, warm ? &state.basis : nullptr, settings_.solver);
+  const Eigen::Vector3d centreGuess = xa + orientation_[a] * state.centreInA;
+  ContactGeometry g = computeContactGeometry(planesA, planesB, warm ? &state.basis : nullptr, settings_.solver,
+                                             state.centreKnown ? &centreGuess : nullptr);
   state.basis = g.basis;
+  state.centreKnown = g.clearance < 0;  // then g.point is the analytic centre
+  if (state.centreKnown) state.centreInA = orientation_[a].conjugate() * (g.point - xa);
   Eigen::Vector3d point = g.point;  // pair frame, as everything below
   double area = state.area;
   OverlapVolume overlap;
@@ -438,7 +514,8 @@ void BlockSystem::computeForces(double elapsed) {
   if (settings_.solver == OverlapSolver::Glpk) {  // the reference: one thread
     for (std::size_t p = 0; p < pairs_.size(); ++p) guarded(p);
   } else {
-    Kokkos::parallel_for("rockscour::dem::contacts", HostPolicy(0, pairs_.size()), guarded);
+    Kokkos::parallel_for("rockscour::dem::contacts", BalancedPolicy(0, pairs_.size()).set_chunk_size(kPairChunk),
+                         guarded);
   }
   for (std::size_t p = 0; failed && p < pairs_.size(); ++p)
     if (!pairError_[p].empty()) {
@@ -447,61 +524,56 @@ void BlockSystem::computeForces(double elapsed) {
       for (auto& e : pairError_) e.clear();  // a caller that goes on starts clean
       throw std::runtime_error(message);
     }
-  for (int b = 0; b < size(); ++b) {
-    force_[b] = fixed_[b] ? Eigen::Vector3d::Zero() : Eigen::Vector3d(mass_[b] * settings_.gravity);
-    torque_[b].setZero();
-  }
-  // Summed in pair order: the result does not depend on the thread count.
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const PairOutput& out = pairOut_[p];
-    if (!out.active) continue;
-    const auto [a, b] = pairs_[p];
-    const Eigen::Vector3d& f = out.force.force;
-    if (!f.allFinite() || !out.forcePoint.allFinite())
-      throw BlockSystemDivergence("contact of " + pairName(a, b) + " at step " +
-                                      std::to_string(iteration_) + " has a non-finite force (clearance " +
-                                      fmt(out.geometry.clearance) + " m, overlap volume " + fmt(out.volume) +
-                                      " m^3, depth " + fmt(out.geometry.depth) + " m)",
-                                  iteration_, fixed_[a] ? b : a);
-    force_[b] += f;
-    force_[a] -= f;
-    torque_[b] += out.armB.cross(f);
-    torque_[a] -= out.armA.cross(f);
-  }
+  sumForces();
   forcesCurrent_ = true;
 }
 
 void BlockSystem::checkFinite() const {
-  for (int b = 0; b < size(); ++b) {
-    if (!position_[b].allFinite() || !velocity_[b].allFinite() || !omegaBody_[b].allFinite())
-      throw BlockSystemDivergence(blockName(int(b)) + " has a non-finite state at step " +
-                                      std::to_string(iteration_),
-                                  iteration_, b);
+  enum Problem { kNone, kNotFinite, kTurns, kMoves };
+  const double dt = settings_.timeStep;
+  const auto problemOf = [&](std::size_t b) {
+    if (!position_[b].allFinite() || !velocity_[b].allFinite() || !omegaBody_[b].allFinite()) return kNotFinite;
+    if (fixed_[b]) return kNone;
     // A block that moves more than half its size in a step can pass through
     // a neighbour between two contact checks.
-    const double turn = omegaBody_[b].norm() * settings_.timeStep;
-    if (!fixed_[b] && turn > 0.5)
-      throw BlockSystemDivergence(blockName(int(b)) + " turns " + fmt(turn) + " rad in one step at step " +
-                                      std::to_string(iteration_) + " (more than 0.5): reduce the time step",
+    if (omegaBody_[b].norm() * dt > 0.5) return kTurns;
+    if (velocity_[b].norm() * dt > 0.5 * shapes_[shapeIndex_[b]].boundingRadius) return kMoves;
+    return kNone;
+  };
+  const int b = int(firstWhere(std::size_t(size()), [&](std::size_t i) { return problemOf(i) != kNone; }));
+  if (b == size()) return checkOverlaps();
+  const std::string where = blockName(b), step = " at step " + std::to_string(iteration_);
+  switch (problemOf(b)) {
+    case kNotFinite:
+      throw BlockSystemDivergence(where + " has a non-finite state" + step, iteration_, b);
+    case kTurns:
+      throw BlockSystemDivergence(where + " turns " + fmt(omegaBody_[b].norm() * dt) + " rad in one step" + step +
+                                      " (more than 0.5): reduce the time step",
                                   iteration_, b);
-    const double travel = velocity_[b].norm() * settings_.timeStep, radius = shapes_[shapeIndex_[b]].boundingRadius;
-    if (!fixed_[b] && travel > 0.5 * radius)
-      throw BlockSystemDivergence(blockName(int(b)) + " moves " + fmt(travel) + " m in one step at step " +
-                                      std::to_string(iteration_) + ", more than half its bounding radius " +
-                                      fmt(radius) + " m: reduce the time step",
+    case kMoves:
+      throw BlockSystemDivergence(where + " moves " + fmt(velocity_[b].norm() * dt) + " m in one step" + step +
+                                      ", more than half its bounding radius " +
+                                      fmt(shapes_[shapeIndex_[b]].boundingRadius) + " m: reduce the time step",
                                   iteration_, b);
+    case kNone:
+      break;
   }
-  checkOverlaps();
 }
 
 void BlockSystem::checkOverlaps() const {
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const PairOutput& out = pairOut_[p];
-    if (!out.active) continue;
+  const auto limit = [&](std::size_t p) {
     const auto [a, b] = pairs_[p];
-    const double size = std::min(fixed_[a] ? 1e300 : shapes_[shapeIndex_[a]].boundingRadius,
-                                 fixed_[b] ? 1e300 : shapes_[shapeIndex_[b]].boundingRadius);
-    if (out.geometry.depth < 0.5 * size) continue;
+    return 0.5 * std::min(fixed_[a] ? 1e300 : shapes_[shapeIndex_[a]].boundingRadius,
+                          fixed_[b] ? 1e300 : shapes_[shapeIndex_[b]].boundingRadius);
+  };
+  const std::size_t first = firstWhere(pairs_.size(), [&](std::size_t p) {
+    return pairOut_[p].active && !(pairOut_[p].geometry.depth < limit(p));
+  });
+  if (first < pairs_.size()) {
+    const std::size_t p = first;
+    const PairOutput& out = pairOut_[p];
+    const auto [a, b] = pairs_[p];
+    const double size = 2 * limit(p);
     const std::string pair = pairName(a, b);
     const int culprit = fixed_[a] ? b : a;
     // One block (nearly) inside the other - identical poses, or a block placed
@@ -630,6 +702,7 @@ void BlockSystem::removeBlocks(std::vector<int> blocks) {
   pairs_.resize(kept);
   pairState_.resize(kept);
   pairOut_.assign(kept, {});
+  incidencesCurrent_ = false;
   planeStart_.clear();  // world-geometry layout rebuilt on the next force computation
   collider_.invalidate();
   marginBlocks_ = -1;

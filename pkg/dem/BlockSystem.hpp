@@ -157,6 +157,10 @@ class BlockSystem {
     // with the blocks (the LP point of a gap between faces is not unique).
     Eigen::Vector3d anchorA = Eigen::Vector3d::Zero(), anchorB = Eigen::Vector3d::Zero();
     std::array<int, 4> basis{{-1, -1, -1, -1}};
+    // The last overlap's analytic centre in A's body frame: the next step's
+    // Newton start (a step or two from the new centre).
+    Eigen::Vector3d centreInA = Eigen::Vector3d::Zero();
+    bool centreKnown = false;
   };
   struct PairOutput {
     bool active = false;
@@ -176,6 +180,9 @@ class BlockSystem {
   void computeForces(double elapsed);  // elapsed: time the shear slip accumulates over [s]
   void updateWorldGeometry();
   void updatePairs();
+  // Each block's pairs in pair order (incidences), rebuilt when the pair list changes.
+  void updateIncidences();
+  void sumForces();
   void detectAndLaw(std::size_t pair, double elapsed);
   void checkFinite() const;
   // A contact deeper than half the smaller block: refused, naming the pair
@@ -210,6 +217,12 @@ class BlockSystem {
   PairList pairs_;
   std::vector<PairState> pairState_;
   std::vector<PairOutput> pairOut_;
+  // Forces are summed per block (in parallel) over the block's pairs in
+  // ascending pair order: the same additions in the same order as one serial
+  // pass over the pairs, so the sums do not depend on the thread count.
+  // incidence = 2 x pair + (1 when the block is the pair's second, B).
+  std::vector<int> incidenceStart_, incidences_;
+  bool incidencesCurrent_ = false;
 
   bool forcesCurrent_ = false;
   bool autoMargin_ = false;  // verlet margin chosen from the blocks (recomputed when blocks are added)

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Kokkos_Core.hpp>
+
 namespace rockscour::dem {
 
 namespace {
@@ -28,6 +30,8 @@ constexpr double kEntryCost = 2.0;
 constexpr int kCellSizeSample = 4096;
 // Per-axis and total cell-count limits keep (cell << bodyBits | body) in 64 bits.
 constexpr double kMaxCellsPerAxis = 1 << 30;
+// Entries per parallel run of cells: below this a run costs less than starting it.
+constexpr std::size_t kEntriesPerRun = 2048;
 
 void checkParameter(double value, const char* name) {
   if (!(std::isfinite(value) && value >= 0)) {
@@ -331,38 +335,58 @@ PairList CgridCollider::buildPairs(const std::vector<Aabb>& boxes) {
   oversized_ = int(oversizedList_.size());
   radixSort(keys_, keysTmp_, bodyBits, cellBits);
 
-  rawPairs_.clear();
-  const auto report = [&](int r, int s) {
+  // Pair tests, cell by cell, in parallel over runs of whole cells; each run
+  // reports into its own list. The lists are merged and sorted below, so the
+  // result does not depend on the number of threads.
+  const auto report = [&](PairList& out, int r, int s) {
     const int i = order_[r], j = order_[s];
-    rawPairs_.emplace_back(std::min(i, j), std::max(i, j));
+    out.emplace_back(std::min(i, j), std::max(i, j));
   };
-  for (std::size_t begin = 0; begin < total;) {
-    const std::uint64_t cell = keys_[begin] >> bodyBits;
-    std::size_t end = begin + 1;
-    while (end < total && (keys_[end] >> bodyBits) == cell) ++end;
-    if (end - begin >= 2) {
-      const std::int32_t cx = std::int32_t(cell % nx);
-      const std::int32_t cy = std::int32_t((cell / nx) % ny);
-      const std::int32_t cz = std::int32_t(cell / nx / ny);
-      for (std::size_t p = begin; p + 1 < end; ++p) {
-        const int r = int(keys_[p] & bodyMask);
-        const BodyCells& A = bodies_[r];
-        for (std::size_t q = p + 1; q < end; ++q) {
-          const int s = int(keys_[q] & bodyMask);
-          const BodyCells& B = bodies_[s];
-          // Non-short-circuit: the outcome is unpredictable, a branch per test
-          // cost more than evaluating all of them.
-          const bool hit = (A.lo[0] <= B.hi[0]) & (B.lo[0] <= A.hi[0]) & (A.lo[1] <= B.hi[1]) &
-                           (B.lo[1] <= A.hi[1]) & (A.lo[2] <= B.hi[2]) & (B.lo[2] <= A.hi[2]) &
-                           (std::max(A.firstCell[0], B.firstCell[0]) == cx) &
-                           (std::max(A.firstCell[1], B.firstCell[1]) == cy) &
-                           (std::max(A.firstCell[2], B.firstCell[2]) == cz);
-          if (hit) report(r, s);
-        }
-      }
-    }
-    begin = end;
+  const auto cellAt = [&](std::size_t entry) { return keys_[entry] >> bodyBits; };
+  const std::size_t runs = std::min<std::size_t>(
+      std::size_t(4 * Kokkos::DefaultHostExecutionSpace().concurrency()), total / kEntriesPerRun + 1);
+  runStart_.assign(runs + 1, total);
+  for (std::size_t k = 0; k < runs; ++k) {
+    std::size_t start = k * total / runs;  // moved forward to the first entry of a cell
+    while (start > 0 && start < total && cellAt(start) == cellAt(start - 1)) ++start;
+    runStart_[k] = std::max(start, k ? runStart_[k - 1] : 0);
   }
+  runPairs_.resize(runs);
+  Kokkos::parallel_for(
+      "rockscour::dem::cgrid_pair_tests", Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace>(0, runs),
+      [&](std::size_t k) {
+        PairList& found = runPairs_[k];
+        found.clear();
+        for (std::size_t begin = runStart_[k]; begin < runStart_[k + 1];) {
+          const std::uint64_t cell = cellAt(begin);
+          std::size_t end = begin + 1;
+          while (end < total && cellAt(end) == cell) ++end;
+          if (end - begin >= 2) {
+            const std::int32_t cx = std::int32_t(cell % nx);
+            const std::int32_t cy = std::int32_t((cell / nx) % ny);
+            const std::int32_t cz = std::int32_t(cell / nx / ny);
+            for (std::size_t p = begin; p + 1 < end; ++p) {
+              const int r = int(keys_[p] & bodyMask);
+              const BodyCells& A = bodies_[r];
+              for (std::size_t q = p + 1; q < end; ++q) {
+                const int s = int(keys_[q] & bodyMask);
+                const BodyCells& B = bodies_[s];
+                // Non-short-circuit: the outcome is unpredictable, a branch per
+                // test cost more than evaluating all of them.
+                const bool hit = (A.lo[0] <= B.hi[0]) & (B.lo[0] <= A.hi[0]) & (A.lo[1] <= B.hi[1]) &
+                                 (B.lo[1] <= A.hi[1]) & (A.lo[2] <= B.hi[2]) & (B.lo[2] <= A.hi[2]) &
+                                 (std::max(A.firstCell[0], B.firstCell[0]) == cx) &
+                                 (std::max(A.firstCell[1], B.firstCell[1]) == cy) &
+                                 (std::max(A.firstCell[2], B.firstCell[2]) == cz);
+                if (hit) report(found, r, s);
+              }
+            }
+          }
+          begin = end;
+        }
+      });
+  rawPairs_.clear();
+  for (const PairList& found : runPairs_) rawPairs_.insert(rawPairs_.end(), found.begin(), found.end());
 
   // Oversized bodies against all others; a pair of two oversized bodies is
   // taken once, from the lower-numbered one.
@@ -371,7 +395,7 @@ PairList CgridCollider::buildPairs(const std::vector<Aabb>& boxes) {
     for (int big : oversizedList_) isOversized[big] = 1;
     for (int big : oversizedList_)
       for (int s = 0; s < n; ++s)
-        if (s != big && !(isOversized[s] && s < big) && overlap(bodies_[big], bodies_[s])) report(big, s);
+        if (s != big && !(isOversized[s] && s < big) && overlap(bodies_[big], bodies_[s])) report(rawPairs_, big, s);
   }
   return sortedPairs(rawPairs_, n);
 }

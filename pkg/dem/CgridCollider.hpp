@@ -83,6 +83,8 @@ class CgridCollider {
   std::vector<std::uint64_t> keys_, keysTmp_;  // (cell << bodyBits) | body
   std::vector<int> oversizedList_;
   PairList rawPairs_;
+  std::vector<std::size_t> runStart_;  // first entry of each parallel run of cells
+  std::vector<PairList> runPairs_;     // pairs found by each run
 };
 
 }  // namespace rockscour::dem

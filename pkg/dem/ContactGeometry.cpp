@@ -24,8 +24,17 @@ double chordThrough(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& x, const Ei
   return forward + backward;
 }
 
+namespace {
+bool strictlyInside(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& x) {
+  for (const PlaneSpan& set : {a, b})
+    for (int i = 0; i < set.count; ++i)
+      if (!(set.offsets[i] - set.normals[i].dot(x) > 0)) return false;
+  return true;
+}
+}  // namespace
+
 ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::array<int, 4>* warm,
-                                       OverlapSolver solver) {
+                                       OverlapSolver solver, const Eigen::Vector3d* centreGuess) {
   const OverlapLpResult lp =
       solver == OverlapSolver::Glpk ? solveOverlapGlpk(a, b) : solveOverlapDedicated(a, b, warm);
   ContactGeometry g;
@@ -35,13 +44,12 @@ ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::arra
   if (!(lp.clearance < 0)) return g;
   // An overlap thinner than round-off: the LP point need not be strictly
   // inside every plane, and the blocks are only touching.
-  for (const PlaneSpan& set : {a, b})
-    for (int i = 0; i < set.count; ++i)
-      if (!(set.offsets[i] - set.normals[i].dot(lp.point) > 0)) {
-        g.clearance = 0;
-        return g;
-      }
-  g.point = analyticCentre(a, b, lp.point).point;
+  if (!strictlyInside(a, b, lp.point)) {
+    g.clearance = 0;
+    return g;
+  }
+  const bool guessInside = centreGuess && strictlyInside(a, b, *centreGuess);
+  g.point = analyticCentre(a, b, guessInside ? *centreGuess : lp.point).point;
   // grad phi_A and -grad phi_B agree at the exact centre; their sum halves
   // what an unconverged Newton step leaves.
   const Eigen::Vector3d n = potentialGradient(a, g.point) - potentialGradient(b, g.point);

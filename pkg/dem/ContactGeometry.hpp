@@ -26,8 +26,13 @@ struct ContactGeometry {
   std::array<int, 4> basis{{-1, -1, -1, -1}};        // LP basis, the warm start of the next step
 };
 
+// warm: the last step's LP basis; centreGuess: the last step's analytic centre
+// (moved with the blocks). The centre is unique, so a guess changes only the
+// Newton iterations it takes (one or two from a guess instead of ~6 from the
+// LP vertex); a guess no longer strictly inside both blocks is ignored.
 ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::array<int, 4>* warm,
-                                       OverlapSolver solver = OverlapSolver::Dedicated);
+                                       OverlapSolver solver = OverlapSolver::Dedicated,
+                                       const Eigen::Vector3d* centreGuess = nullptr);
 
 // Length of the chord of {a_i.x <= b_i} (both sets) through x along unit u [m].
 double chordThrough(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& x, const Eigen::Vector3d& u);

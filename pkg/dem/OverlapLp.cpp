@@ -43,6 +43,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 
 namespace rockscour::dem {
@@ -407,10 +408,11 @@ AnalyticCentreResult analyticCentre(PlaneSpan a, PlaneSpan b, const Eigen::Vecto
 
   AnalyticCentreResult result;
   result.point = start;
-  // Newton's system H d = -g with H = G^T G, g = G^T 1, rows G_i = a_i / sigma_i,
-  // solved as the least-squares problem min |G d + 1| by Householder QR:
-  // cond(G) = sqrt(cond(H)), which keeps thin overlaps (slacks 1e-9 of the
-  // size next to slacks of the size) solvable. Max-size matrices: on the stack.
+  // Newton's system H d = -g with H = G^T G, g = G^T 1, rows G_i = a_i / sigma_i.
+  // When H is ill conditioned it is solved as the least-squares problem
+  // min |G d + 1| by Householder QR: cond(G) = sqrt(cond(H)), which keeps thin
+  // overlaps (slacks 1e-9 of the size next to slacks of the size) solvable.
+  // Max-size matrices: on the stack.
   using Rows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxOverlapPlanes, 3>;
   using Column = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxOverlapPlanes, 1>;
   Rows scaledNormals(p.m, 3);
@@ -418,11 +420,24 @@ AnalyticCentreResult analyticCentre(PlaneSpan a, PlaneSpan b, const Eigen::Vecto
   Column fraction(p.m);  // r_i = a_i . d / sigma_i = (G d)_i
   for (int iteration = 0; iteration < maxIterations; ++iteration) {
     for (int i = 0; i < p.m; ++i) scaledNormals.row(i) = p.row[i].head<3>().transpose() / sigma[i];
-    const Eigen::HouseholderQR<Rows> qr(scaledNormals);
-    const Eigen::Vector3d newton = qr.solve(-ones);
-    if (!newton.allFinite() || qr.matrixQR().diagonal().cwiseAbs().minCoeff() <=
-                                   1e-14 * qr.matrixQR().diagonal().cwiseAbs().maxCoeff())
-      break;  // normals do not span: no centre
+    // Normal equations (3 x 3 Cholesky) while H is well conditioned (diagonal
+    // of L within 1e-4: cond(H) about 1e8 at most, a Newton direction good to
+    // ~1e-8, which Newton absorbs), QR for the rest. QR at every iteration
+    // cost 10 % of a settled pile's step (measured, perf).
+    const Eigen::Matrix3d hessian = scaledNormals.transpose() * scaledNormals;
+    const Eigen::LLT<Eigen::Matrix3d> cholesky(hessian);
+    const Eigen::Vector3d diagonal = cholesky.matrixL().toDenseMatrix().diagonal();
+    Eigen::Vector3d newton;
+    if (cholesky.info() == Eigen::Success && diagonal.minCoeff() > 1e-4 * diagonal.maxCoeff()) {
+      newton = cholesky.solve(-(scaledNormals.transpose() * ones));
+    } else {
+      const Eigen::HouseholderQR<Rows> qr(scaledNormals);
+      newton = qr.solve(-ones);
+      if (!newton.allFinite() || qr.matrixQR().diagonal().cwiseAbs().minCoeff() <=
+                                     1e-14 * qr.matrixQR().diagonal().cwiseAbs().maxCoeff())
+        break;  // normals do not span: no centre
+    }
+    if (!newton.allFinite()) break;
     fraction.noalias() = scaledNormals * newton;
     const double decrement2 = fraction.squaredNorm();  // = -g . d at the least-squares solution
     const double largestFraction = std::max(0.0, fraction.maxCoeff());

@@ -71,7 +71,8 @@ struct AnalyticCentreResult {
 // Newton from `start`, which must be strictly inside both (the LP point when
 // clearance < 0), else std::invalid_argument. Converged when half the squared
 // Newton decrement (dimensionless: the predicted decrease of phi) is below
-// `tolerance`; that last Newton step is still taken. Not converged when the
+// `tolerance`, or is bound to be after the next full step (self-concordance);
+// that last Newton step is still taken. Not converged when the
 // budget runs out or no decrease is possible (e.g. an empty interior).
 AnalyticCentreResult analyticCentre(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& start,
                                     double tolerance = 1e-10, int maxIterations = 50);

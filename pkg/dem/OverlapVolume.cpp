@@ -49,15 +49,20 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<s
   PolygonSoup* current = &s.polygons;
   PolygonSoup* next = &s.next;
   current->clear();
-  double size = 0;
+  double size = 0, radius2 = 0;
   for (const auto& face : faces) {
     for (int i : face) {
       current->points.push_back(vertices[i]);
       size = std::max(size, vertices[i].cwiseAbs().maxCoeff());
+      radius2 = std::max(radius2, vertices[i].squaredNorm());
     }
     current->close();
   }
   const double tolerance = 1e-12 * size;  // of the block's size: callers pass corners in a frame at the block
+  // A plane farther from the frame's origin than every corner cannot cut:
+  // skipped without testing the corners (most of the larger block's planes).
+  const double reach = std::sqrt(radius2) + tolerance;
+  const auto outOfReach = [&](const Eigen::Vector3d& a, double b) { return b > 0 && b * b > reach * reach * a.squaredNorm(); };
   s.planeOrder.clear();
   for (int j = 0; j < planes.count; ++j)
     s.planeOrder.emplace_back(planes.offsets[j] - planes.normals[j].dot(inside), j);
@@ -65,6 +70,7 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<s
   for (const auto& [slack, j] : s.planeOrder) {
     const Eigen::Vector3d& a = planes.normals[j];
     const double b = planes.offsets[j];
+    if (outOfReach(a, b)) continue;
     bool cuts = false, anyInside = false;
     for (const auto& p : current->points) {
       const double d = a.dot(p) - b;
