@@ -12,8 +12,10 @@ timed as: t(set_states) and t(advance(1)) - t(fluid step alone), on one
 lattice stepping alternately without its bodies (suspend_solids) and with
 them, one step each, so both runs see the same memory and the same machine
 load (two separate lattices differed by 18-36 % in plain step time:
-page placement); medians over the step pairs. Share = coupling / fluid.
-Target (issue 5): <= 20 % at 100 blocks.
+page placement); the pairs alternate plain-coupled and coupled-plain, so each
+kind reads each of the two population buffers equally often; medians over
+the step pairs. Share = coupling / fluid.
+Targets: <= 20 % at 100 blocks (issue 5), <= 15 % (issue 17).
 
     /usr/bin/python3 bench/coupling_cost.py [--threads 2] [--quick]
 """
@@ -62,21 +64,38 @@ def run(threads, shape, counts, windows, steps):
         wall = {"fluid": [], "cover": [], "step": []}
         cpu = {"fluid": [], "cover": [], "step": []}
         clocks = (time.perf_counter, time.process_time)
+        def plain_step():
+            lattice.suspend_solids(True)
+            t0 = [clock() for clock in clocks]
+            lattice.step(1)
+            t1 = [clock() for clock in clocks]
+            lattice.suspend_solids(False)
+            return t0, t1
+
+        def coupled_step():
+            nonlocal x
+            t1 = [clock() for clock in clocks]
+            x = (x + v) % np.array(shape)
+            c.set_states(x, q, v, w)  # every body moved: all re-covered
+            t2 = [clock() for clock in clocks]
+            c.advance(1)
+            return t1, t2, [clock() for clock in clocks]
+
         with common.LoadMonitor(threads) as load:
-            for _ in range(windows * steps):
-                lattice.suspend_solids(True)
-                t0 = [clock() for clock in clocks]
-                lattice.step(1)
-                t1 = [clock() for clock in clocks]
-                lattice.suspend_solids(False)
-                x = (x + v) % np.array(shape)
-                c.set_states(x, q, v, w)  # every body moved: all re-covered
-                t2 = [clock() for clock in clocks]
-                c.advance(1)
-                t3 = [clock() for clock in clocks]
+            for pair in range(windows * steps):
+                # Plain-coupled, then coupled-plain: each kind of step reads
+                # either population buffer equally often (the two buffers'
+                # pages can differ by 10 % in speed; a fixed order had charged
+                # that to the coupling).
+                if pair % 2 == 0:
+                    t0, t1 = plain_step()
+                    s1, t2, t3 = coupled_step()
+                else:
+                    s1, t2, t3 = coupled_step()
+                    t0, t1 = plain_step()
                 for k, record in enumerate((wall, cpu)):
                     record["fluid"].append(t1[k] - t0[k])
-                    record["cover"].append(t2[k] - t1[k])
+                    record["cover"].append(t2[k] - s1[k])
                     record["step"].append(t3[k] - t2[k])
 
         def medians(record):

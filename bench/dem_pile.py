@@ -129,8 +129,8 @@ def yade_peer_pile(steps):
     return {"error": err} if res is None else {**res["pile"], "yade_version": res.get("yade_version")}
 
 
-def time_steps(system, timed):
-    system.step(1)  # first step after set-up builds the pair list
+def time_steps(system, timed, warmup=1):
+    system.step(warmup)  # the first step after set-up builds the pair list
     t0 = time.perf_counter()
     system.step(timed)
     wall = time.perf_counter() - t0
@@ -152,9 +152,16 @@ def worker(args):
               f"contacts, {rows[-1]['us_per_contact_step']:.2f} us/contact/step (settled in "
               f"{info['settle_wall_s'] or 0:.0f} s, {info['settled_by']})", flush=True)
     if PEER_NPZ.exists() and not args.no_yade_pile:
-        system, info = yade_pile()
-        rows.append({"pile": f"YADE's settled pile, {info['blocks']} blocks", "threads": threads, **info,
-                     **time_steps(system, args.timed)})
+        # The very steps YADE times (3 warm-up, then --yade-steps): the pile
+        # loosens as it steps (contacts 3 845 -> 2 959 in 200 steps), so a
+        # longer window would favour ours. Short windows: the median of 3 fresh loads.
+        runs = []
+        for _ in range(3):
+            system, info = yade_pile()
+            runs.append(time_steps(system, args.yade_steps, warmup=3))
+        median = sorted(runs, key=lambda r: r["steps_per_s"])[1]
+        rows.append({"pile": f"YADE's settled pile, {info['blocks']} blocks", "threads": threads, **info, **median,
+                     "steps_per_s_of_3": [r["steps_per_s"] for r in runs]})
         print(f"  YADE's pile, {threads} thr: {rows[-1]['steps_per_s']:.1f} steps/s, {rows[-1]['contacts']} contacts",
               flush=True)
     common.write_worker_json(args.worker_json, {"rows": rows})
@@ -208,7 +215,8 @@ def main():
         for threads in args.thread_counts:
             extra = ["--no-yade-pile"] if args.no_yade_pile else []
             rows += common.run_worker(__file__, ["--sizes", *args.sizes, "--settle", args.settle,
-                                                 "--timed", args.timed, *extra], threads)["rows"]
+                                                 "--timed", args.timed, "--yade-steps", args.yade_steps, *extra],
+                                                threads)["rows"]
     columns = [("pile", "pile", ""), ("threads", "threads", "d"), ("contacts", "contacts", "d"),
                ("contacts_per_block", "per block", ".2f"), ("steps_per_s", "steps/s", ".1f"),
                ("us_per_contact_step", "us/contact/step", ".2f")]

@@ -1,5 +1,6 @@
 """Thread independence of the block DEM: contacts are computed in parallel
-but summed in pair order, so 1 and 2 OpenMP threads give the same bits."""
+and summed per block over its pairs in pair order (in parallel), so 1 and 2
+OpenMP threads give the same bits."""
 from helpers_threads import run
 
 

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 #include <Kokkos_Core.hpp>
 
@@ -22,8 +23,23 @@ constexpr int kPairChunk = 32;
 
 // Smallest index in [0, count) where `fails` holds, or count: a serial pass
 // that raises at its first failure gives the same message after this.
+// Kokkos 3's OpenMP backend runs a parallel_for serially in a thread other
+// than the one that initialised it (a Python thread stepping the system with
+// the GIL released) but refuses a parallel_reduce there.
+bool kokkosRunsInParallelHere() {
+#if defined(KOKKOS_ENABLE_OPENMP)
+  if constexpr (std::is_same_v<Kokkos::DefaultHostExecutionSpace, Kokkos::OpenMP>) return !Kokkos::OpenMP::in_parallel();
+#endif
+  return true;
+}
+
 template <class Predicate>
 std::size_t firstWhere(std::size_t count, const Predicate& fails) {
+  if (!kokkosRunsInParallelHere()) {
+    for (std::size_t i = 0; i < count; ++i)
+      if (fails(i)) return i;
+    return count;
+  }
   std::size_t first = count;  // Kokkos::Min starts each thread from the largest size_t
   Kokkos::parallel_reduce(
       "rockscour::dem::first_failure", HostPolicy(0, count),
