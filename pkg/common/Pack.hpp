@@ -33,26 +33,71 @@ constexpr int packBytes(int preferred) {
 #endif
 }
 
+// Lane storage. With GCC or Clang on the host the lanes are a native vector
+// type (vector_size extension): the compiler keeps a Pack in registers and
+// maps each operator to one instruction per register. Plain arrays of lanes,
+// left to the loop vectoriser, were spilled through the stack on every
+// operation (measured: D3Q27 BGK on AVX2, docs/benchmarks.md). Other
+// compilers, and one-lane packs, keep the array: same results, lane by lane.
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__) && !defined(ROCKSCOUR_PACK_ARRAY_LANES)
+inline constexpr bool kPackVectorExtension = true;
+#else
+inline constexpr bool kPackVectorExtension = false;
+#endif
+
+namespace detail {
+template <class Real, int W, bool Native = kPackVectorExtension && (W > 1)>
+struct PackLanes {
+  using type = Real[W];
+  static constexpr bool native = false;
+};
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__)
+template <class Real, int W>
+struct PackLanes<Real, W, true> {
+  typedef Real type __attribute__((vector_size(W * sizeof(Real))));
+  static constexpr bool native = true;
+};
+#endif
+}  // namespace detail
+
 template <class Real, int W>
 struct Pack {
-  Real v[W];
+  using Lanes = typename detail::PackLanes<Real, W>::type;
+  static constexpr bool native = detail::PackLanes<Real, W>::native;
+  Lanes v;
   static constexpr int width = W;
 
   Pack() = default;
   KOKKOS_FORCEINLINE_FUNCTION Pack(Real s) {
-    for (int l = 0; l < W; ++l) v[l] = s;
+    if constexpr (native) {
+      v = Lanes{} + s;
+    } else {
+      for (int l = 0; l < W; ++l) v[l] = s;
+    }
   }
   KOKKOS_FORCEINLINE_FUNCTION static Pack load(const Real* p) {
     Pack r;
-    for (int l = 0; l < W; ++l) r.v[l] = p[l];
+    if constexpr (native) {
+      __builtin_memcpy(&r.v, p, sizeof(r.v));  // unaligned load
+    } else {
+      for (int l = 0; l < W; ++l) r.v[l] = p[l];
+    }
     return r;
   }
   KOKKOS_FORCEINLINE_FUNCTION void store(Real* p) const {
-    for (int l = 0; l < W; ++l) p[l] = v[l];
+    if constexpr (native) {
+      __builtin_memcpy(p, &v, sizeof(v));
+    } else {
+      for (int l = 0; l < W; ++l) p[l] = v[l];
+    }
   }
 #define ROCKSCOUR_PACK_ASSIGN(op)                                              \
   KOKKOS_FORCEINLINE_FUNCTION Pack& operator op(const Pack& o) {               \
-    for (int l = 0; l < W; ++l) v[l] op o.v[l];                                \
+    if constexpr (native) {                                                    \
+      v op o.v;                                                                \
+    } else {                                                                   \
+      for (int l = 0; l < W; ++l) v[l] op o.v[l];                              \
+    }                                                                          \
     return *this;                                                              \
   }
   ROCKSCOUR_PACK_ASSIGN(+=)
@@ -62,7 +107,11 @@ struct Pack {
 #undef ROCKSCOUR_PACK_ASSIGN
   KOKKOS_FORCEINLINE_FUNCTION Pack operator-() const {
     Pack r;
-    for (int l = 0; l < W; ++l) r.v[l] = -v[l];
+    if constexpr (native) {
+      r.v = -v;
+    } else {
+      for (int l = 0; l < W; ++l) r.v[l] = -v[l];
+    }
     return r;
   }
 };

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "pkg/dem/ConvexBlock.hpp"
+#include "pkg/dem/ConvexCell.hpp"
 #include "pkg/dem/OverlapLp.hpp"
 
 namespace rockscour::dem {
@@ -28,6 +29,9 @@ struct BlockShape {
   // block "as defined" sits at position = centroid, orientation = axes.
   Eigen::Vector3d definedCentroid = Eigen::Vector3d::Zero();
   Eigen::Quaterniond definedOrientation = Eigen::Quaterniond::Identity();
+  // Where each face came from (a rock mass's joint set, a fictitious cut);
+  // empty: every face is plain, and contacts take the materials' joint.
+  std::vector<FaceTag> faceTags;
 
   static BlockShape fromBlock(const ConvexBlock& block);
 };

@@ -102,9 +102,64 @@ BlockSystem::BlockSystem(BlockSystemSettings settings)
     throw std::invalid_argument("time_step must be finite and > 0 [s]");
 }
 
-int BlockSystem::addShape(const ConvexBlock& block) {
-  shapes_.push_back(BlockShape::fromBlock(block));
+int BlockSystem::addShape(const ConvexBlock& block, std::vector<FaceTag> faceTags) {
+  BlockShape shape = BlockShape::fromBlock(block);
+  if (!faceTags.empty()) {
+    if (faceTags.size() != shape.normals.size())
+      throw std::invalid_argument("face tags: " + std::to_string(faceTags.size()) + " given for a block of " +
+                                  std::to_string(shape.normals.size()) + " faces");
+    for (const FaceTag& t : faceTags)
+      if (t.kind < FaceTag::kFictitiousFace || t.plane < -1)
+        throw std::invalid_argument("face tags: kind " + std::to_string(t.kind) + ", plane " + std::to_string(t.plane) +
+                                    " (kinds are a joint set >= 0, -1 region, -2 fictitious; planes >= -1)");
+    shape.faceTags = std::move(faceTags);
+    faceTagged_ = true;
+  }
+  shapes_.push_back(std::move(shape));
   return int(shapes_.size()) - 1;
+}
+
+void BlockSystem::setJointStrengths(std::vector<JointStrength> sets, const JointStrength& intact) {
+  auto check = [](const JointStrength& s, const std::string& where) {
+    if (!(s.frictionAngle >= 0 && s.frictionAngle < 1.5707963267948966))
+      throw std::invalid_argument(where + ": friction_angle = " + std::to_string(s.frictionAngle) +
+                                  " rad must be in [0, pi/2)");
+    if (!(std::isfinite(s.cohesion) && s.cohesion >= 0))
+      throw std::invalid_argument(where + ": cohesion must be finite and >= 0 Pa");
+    if (!(std::isfinite(s.tensileStrength) && s.tensileStrength >= 0))
+      throw std::invalid_argument(where + ": tensile_strength must be finite and >= 0 Pa");
+  };
+  for (std::size_t k = 0; k < sets.size(); ++k) check(sets[k], "joint set " + std::to_string(k));
+  check(intact, "intact rock");
+  setStrengths_ = std::move(sets);
+  intactStrength_ = intact;
+}
+
+const JointStrength* BlockSystem::sharedPlaneStrength(int a, int b, const Eigen::Vector3d& normal) const {
+  const BlockShape& sa = shapes_[shapeIndex_[a]];
+  const BlockShape& sb = shapes_[shapeIndex_[b]];
+  if (sa.faceTags.empty() || sb.faceTags.empty()) return nullptr;
+  // The faces most nearly facing each other across the contact plane.
+  auto facing = [&](int block, int count, const Eigen::Vector3d& n) {
+    int best = 0;
+    double most = -2;
+    for (int i = 0; i < count; ++i) {
+      const double c = worldNormals_[planeStart_[block] + i].dot(n);
+      if (c > most) {
+        most = c;
+        best = i;
+      }
+    }
+    return most > 0.95 ? best : -1;  // within 18 degrees
+  };
+  const int fa = facing(a, int(sa.normals.size()), normal), fb = facing(b, int(sb.normals.size()), -normal);
+  if (fa < 0 || fb < 0) return nullptr;
+  const FaceTag& ta = sa.faceTags[fa];
+  const FaceTag& tb = sb.faceTags[fb];
+  if (ta.plane < 0 || ta.plane != tb.plane || ta.kind != tb.kind) return nullptr;
+  if (ta.kind == FaceTag::kFictitiousFace) return &intactStrength_;
+  if (ta.kind >= 0 && ta.kind < int(setStrengths_.size())) return &setStrengths_[ta.kind];
+  return nullptr;
 }
 
 int BlockSystem::addMaterial(const BlockMaterial& material) {
@@ -484,13 +539,27 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
   const Eigen::Vector3d relative = velocity_[b] + wb.cross(out.armB) - velocity_[a] - wa.cross(out.armA);
   const double spin = 0.5 * (wa + wb).dot(g.normal) * dt;
   const int nm = int(materials_.size());
-  const JointProperties joint = joints_[std::size_t(materialIndex_[a]) * nm + materialIndex_[b]].overArea(area);
+  JointProperties perArea = joints_[std::size_t(materialIndex_[a]) * nm + materialIndex_[b]];
+  if (faceTagged_) {
+    if (const JointStrength* plane = sharedPlaneStrength(a, b, g.normal)) {
+      perArea.tanFriction = std::tan(plane->frictionAngle);
+      perArea.cohesion = plane->cohesion;
+      perArea.tensileStrength = plane->tensileStrength;
+      if (!state.bondDecided && (plane->cohesion > 0 || plane->tensileStrength > 0) &&
+          !brokenBonds_.count({a, b}))
+        state.joint.bonded = true;
+    }
+    state.bondDecided = true;
+  }
+  const JointProperties joint = perArea.overArea(area);
+  const bool wasBonded = state.joint.bonded;
   double dashpot = 0;
   if (joint.dampingRatio > 0) {
     const double ma = fixed_[a] ? 0.0 : 1.0 / mass_[a], mb = fixed_[b] ? 0.0 : 1.0 / mass_[b];
     dashpot = -2 * joint.dampingRatio * std::sqrt(joint.kn / (ma + mb)) * relative.dot(g.normal);
   }
   out.force = applyHartLaw(state.joint, joint, g.normal, g.depth, relative * dt, spin, dashpot);
+  out.bondBroke = wasBonded && !state.joint.bonded;
   g.point += origin;  // reported in the world frame
   out.geometry = g;
   out.forcePoint = point + origin;
@@ -540,6 +609,9 @@ void BlockSystem::computeForces(double elapsed) {
       for (auto& e : pairError_) e.clear();  // a caller that goes on starts clean
       throw std::runtime_error(message);
     }
+  if (faceTagged_)
+    for (std::size_t p = 0; p < pairs_.size(); ++p)
+      if (pairOut_[p].bondBroke) brokenBonds_.insert(pairs_[p]);
   sumForces();
   forcesCurrent_ = true;
 }
@@ -718,6 +790,10 @@ void BlockSystem::removeBlocks(std::vector<int> blocks) {
   pairs_.resize(kept);
   pairState_.resize(kept);
   pairOut_.assign(kept, {});
+  std::set<std::pair<int, int>> broken;
+  for (const auto& [a, b] : brokenBonds_)
+    if (newIndex[a] >= 0 && newIndex[b] >= 0) broken.insert({newIndex[a], newIndex[b]});
+  brokenBonds_.swap(broken);
   incidencesCurrent_ = false;
   planeStart_.clear();  // world-geometry layout rebuilt on the next force computation
   collider_.invalidate();

@@ -6,6 +6,7 @@
 //   forces and torques summed per block  ->  half kick.
 // Fixed blocks (walls) never move and carry infinite mass.
 #include <array>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -19,6 +20,7 @@
 #include "pkg/dem/CgridCollider.hpp"
 #include "pkg/dem/ContactGeometry.hpp"
 #include "pkg/dem/HartContactLaw.hpp"
+#include "pkg/dem/JointSet.hpp"
 
 namespace rockscour::dem {
 
@@ -71,7 +73,10 @@ class BlockSystem {
  public:
   explicit BlockSystem(BlockSystemSettings settings = {});
 
-  int addShape(const ConvexBlock& block);
+  // `faceTags`: one per face (RockMass), or empty. Two blocks in contact
+  // along faces made by one plane (the same FaceTag::plane) take that
+  // plane's strength (setJointStrengths) instead of the materials'.
+  int addShape(const ConvexBlock& block, std::vector<FaceTag> faceTags = {});
   int addMaterial(const BlockMaterial& material);
   // How messages name the blocks: the caller's ids, one per block ("body 17",
   // "bodies 3 and 5", e.g. YADE's body ids), or none ("block 2"). Adding or
@@ -97,6 +102,13 @@ class BlockSystem {
   void setGravity(const Eigen::Vector3d& g);
   void setDamping(double alpha);
   void setSolver(OverlapSolver s) { settings_.solver = s; }
+
+  // Strength of the joints of each rock mass joint set (FaceTag::kind >= 0)
+  // and of the fictitious faces (kFictitiousFace): friction, cohesion and
+  // tension of a contact along such a face pair; stiffnesses stay the
+  // materials'. A contact along one plane whose strength has cohesion or
+  // tension starts bonded when it first forms, and never re-bonds once broken.
+  void setJointStrengths(std::vector<JointStrength> sets, const JointStrength& intact);
 
   void step(int steps = 1);
   // Bond every joint now in contact (cohesion and tension become active).
@@ -161,6 +173,7 @@ class BlockSystem {
     // Newton start (a step or two from the new centre).
     Eigen::Vector3d centreInA = Eigen::Vector3d::Zero();
     bool centreKnown = false;
+    bool bondDecided = false;  // a face pair's bond at first contact was settled
   };
   struct PairOutput {
     bool active = false;
@@ -169,7 +182,11 @@ class BlockSystem {
     Eigen::Vector3d armA = Eigen::Vector3d::Zero(), armB = Eigen::Vector3d::Zero();  // force point - centroids [m]
     double volume = 0, area = 0;
     JointForce force;
+    bool bondBroke = false;  // a face pair's bond failed this step (recorded in brokenBonds_)
   };
+  // The strength of the plane A and B touch along (faces best aligned with
+  // the normal, made by the same plane), or nullptr.
+  const JointStrength* sharedPlaneStrength(int a, int b, const Eigen::Vector3d& normal) const;
 
   void requireTimeStep() const;
   std::string blockName(int b) const;
@@ -197,6 +214,10 @@ class BlockSystem {
   std::vector<BlockShape> shapes_;
   std::vector<BlockMaterial> materials_;
   std::vector<JointProperties> joints_;  // materials x materials
+  std::vector<JointStrength> setStrengths_;  // per rock mass joint set
+  JointStrength intactStrength_;             // of fictitious faces
+  bool faceTagged_ = false;                  // some shape has face tags
+  std::set<std::pair<int, int>> brokenBonds_;  // block pairs whose face bond failed
 
   // Per block.
   std::vector<int> shapeIndex_, materialIndex_;

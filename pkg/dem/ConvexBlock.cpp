@@ -166,6 +166,44 @@ ConvexBlock ConvexBlock::build(const std::vector<Eigen::Vector3d>& normals, cons
   return b;
 }
 
+ConvexBlock ConvexBlock::fromFaces(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& distances,
+                                   const std::vector<Eigen::Vector3d>& vertices,
+                                   const std::vector<std::vector<int>>& faces) {
+  if (normals.size() != distances.size() || normals.size() != faces.size())
+    refuse("got " + std::to_string(normals.size()) + " normals, " + std::to_string(distances.size()) +
+           " distances and " + std::to_string(faces.size()) + " faces");
+  if (normals.size() < 4) refuse("a closed block needs at least 4 faces, got " + std::to_string(normals.size()));
+  if (int(normals.size()) > kMaxPlanesPerBlock)
+    refuse("the block has " + std::to_string(normals.size()) + " faces; a block may have at most " +
+           std::to_string(kMaxPlanesPerBlock) + " (the contact kernels' limit)");
+  ConvexBlock b;
+  b.normals_ = normals;
+  b.distances_ = distances;
+  b.vertices_ = vertices;
+  b.faces_ = faces;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& v : vertices) mean += v;
+  mean /= double(std::max<std::size_t>(1, vertices.size()));
+  double scale = 0;
+  for (const auto& v : vertices) scale = std::max(scale, (v - mean).norm());
+  const double tol = 1e-8 * scale;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!(std::abs(normals[f].norm() - 1) < 1e-9)) refuse("face " + std::to_string(f) + ": normal is not unit length");
+    if (faces[f].size() < 3) refuse("face " + std::to_string(f) + " has fewer than 3 corners");
+    for (int v : faces[f]) {
+      if (v < 0 || v >= int(vertices.size())) refuse("face " + std::to_string(f) + ": corner index out of range");
+      if (std::abs(normals[f].dot(vertices[v]) - distances[f]) > tol)
+        refuse("face " + std::to_string(f) + ": corner " + vec(vertices[v]) + " is not on its plane");
+    }
+    for (const auto& v : vertices)
+      if (normals[f].dot(v) > distances[f] + tol)
+        refuse("corner " + vec(v) + " lies outside the plane of face " + std::to_string(f) + " (not convex)");
+  }
+  b.computeMassProperties();
+  if (!(b.volume_ > 0)) refuse("the block has zero volume (degenerate faces)");
+  return b;
+}
+
 void ConvexBlock::translate(const Eigen::Vector3d& t) {
   for (auto& v : vertices_) v += t;
   for (std::size_t i = 0; i < normals_.size(); ++i) distances_[i] += normals_[i].dot(t);

@@ -29,6 +29,13 @@ class ConvexBlock {
                                 const std::vector<double>& distances, bool dropRedundant = false);
   // Convex hull of the vertices; every vertex must be a corner of the hull.
   static ConvexBlock fromVertices(const std::vector<Eigen::Vector3d>& vertices);
+  // A block whose faces are known already (the cells of a convex subdivision,
+  // RockMass.hpp): plane i (unit normal) bounds face i, faces[i] its corner
+  // loop, counter-clockwise seen from outside. Skips the corner search; checks
+  // that every corner lies inside every plane and on its faces' planes.
+  static ConvexBlock fromFaces(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& distances,
+                               const std::vector<Eigen::Vector3d>& vertices,
+                               const std::vector<std::vector<int>>& faces);
 
   // Geometry in the input frame [m].
   const std::vector<Eigen::Vector3d>& vertices() const { return vertices_; }

@@ -10,9 +10,11 @@ namespace rockscour::lbm {
 template <class Real>
 struct BgkCollision {
   static constexpr const char* name = "BGK";
-  // CPU cell pack: 64 bytes on every instruction set (AMD EPYC, AVX2: two
-  // registers per value ran 9-11 % faster than one; AVX-512: one register).
-  static constexpr int packBytes = 64;
+  // CPU cell pack: one vector register. (Two AVX2 registers per value ran
+  // 9-11 % faster while packs were arrays the loop vectoriser spilled; with
+  // native vector packs one register ran about 2x faster in cache and
+  // 1.2x at 128^3, AMD EPYC, docs/benchmarks.md.)
+  static constexpr int packBytes = kVectorBytes;
   struct Rates {};  // BGK has no rates besides the shear one
 
   // h holds f - feq (+ Fbar/2); on return it holds (1 - omega) h, the

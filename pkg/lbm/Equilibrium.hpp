@@ -2,6 +2,7 @@
 // Second-order polynomial equilibrium of the D3Q27 lattice (the one Suga et
 // al. 2015 relax towards, also used by BGK). T is Real or a Pack of cells.
 #include "pkg/common/Pack.hpp"
+#include "pkg/common/Unroll.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 
 namespace rockscour::lbm {
@@ -39,6 +40,42 @@ KOKKOS_FORCEINLINE_FUNCTION void equilibriumDeviationPair(int q, const T& drho, 
   const T odd = d3q27::weight<Real>(q) * (rho * (Real(3) * cu));
   forward = even + odd;
   backward = even - odd;
+}
+
+// Number of non-zero components of c_q (0 rest, 1 face, 2 edge, 3 corner):
+// the weight class, since w_q depends only on it.
+KOKKOS_INLINE_FUNCTION constexpr int weightClass(int q) {
+  return (d3q27::cx(q) != 0) + (d3q27::cy(q) != 0) + (d3q27::cz(q) != 0);
+}
+
+// All 27 deviations at once, a direction pair (q, 26 - q) at a time, with
+// the factors of each weight class hoisted out: even = a + b cu^2,
+// odd = c cu, feq = even +- odd. About 6 operations per pair instead of
+// 12 for the two directions one by one; the kernels' collision is bound by
+// arithmetic on CPUs (measured, docs/benchmarks.md).
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void equilibriumDeviations(const T& drho, const T& rho, const T& ux, const T& uy,
+                                                       const T& uz, const T& u2, T feq[d3q27::Q]) {
+  using Real = ScalarOfT<T>;
+  const T base = drho - Real(1.5) * rho * u2, rho45 = Real(4.5) * rho, rho3 = Real(3) * rho;
+  T a[4], b[4], c[4];
+  ROCKSCOUR_UNROLL
+  for (int k = 0; k < 4; ++k) {
+    // weight of class k: (2/3)^(3-k) (1/6)^k
+    const Real w = d3q27::weight<Real>(d3q27::index(k > 0 ? 1 : 0, k > 1 ? 1 : 0, k > 2 ? 1 : 0));
+    a[k] = w * base;
+    b[k] = w * rho45;
+    c[k] = w * rho3;
+  }
+  feq[d3q27::rest] = a[0];
+  ROCKSCOUR_UNROLL
+  for (int q = 0; q < d3q27::rest; ++q) {
+    const int k = weightClass(q);
+    const T cu = dotLattice(q, ux, uy, uz);
+    const T even = a[k] + b[k] * (cu * cu), odd = c[k] * cu;
+    feq[q] = even + odd;
+    feq[d3q27::opposite(q)] = even - odd;
+  }
 }
 
 }  // namespace rockscour::lbm

@@ -30,8 +30,9 @@ auto toHost(const View& v) {
 FluidLattice::FluidLattice(const FluidSettings& settings) : settings_(settings) {
   validate();
   const long long n = settings_.shape.cells();
-  fSrc_ = PopulationView<Real>("f_src", d3q27::Q, n);
-  fDst_ = PopulationView<Real>("f_dst", d3q27::Q, n);
+  const long long rowLength = populationRowLength(n, int(sizeof(Real)));
+  fSrc_ = PopulationView<Real>("f_src", d3q27::Q, rowLength);
+  fDst_ = PopulationView<Real>("f_dst", d3q27::Q, rowLength);
   kinds_ = CellKindView("cell_kinds", n);
   solidHost_.assign(n, 0);
   firstDiverged_ = CellIndexFlag("first_diverged");
@@ -394,11 +395,11 @@ std::vector<Real> FluidLattice::eddyViscosity() const {
 
 std::vector<Real> FluidLattice::populations(bool zeroCentred) const {
   auto h = toHost(fSrc_);
-  std::vector<Real> f(h.data(), h.data() + h.size());
-  if (zeroCentred) return f;
   const long long n = shape().cells();
+  std::vector<Real> f(d3q27::Q * n);
   for (int q = 0; q < d3q27::Q; ++q)
-    for (long long i = 0; i < n; ++i) f[q * n + i] += d3q27::weight<Real>(q);  // stored as f - w
+    for (long long i = 0; i < n; ++i)
+      f[q * n + i] = zeroCentred ? h(q, i) : h(q, i) + d3q27::weight<Real>(q);  // stored as f - w
   return f;
 }
 
@@ -410,7 +411,7 @@ std::vector<Real> FluidLattice::lesVelocity() const {
 
 void FluidLattice::setPopulations(const std::vector<Real>& f, long long stepCount, bool zeroCentred,
                                   const std::vector<Real>* lesVelocity) {
-  require(f.size() == fSrc_.size(), "populations must have 27 values per cell");
+  require((long long)f.size() == d3q27::Q * shape().cells(), "populations must have 27 values per cell");
   for (Real v : f) require(std::isfinite(double(v)), "populations must be finite");
   if (lesVelocity) {
     require(velocityOld_.extent(0) > 0, "les_velocity is given but the fluid has no LES (les=False)");

@@ -22,6 +22,20 @@ using ScalarFieldView = Kokkos::View<Real*, MemSpace>;
 using CellKindView = Kokkos::View<std::uint8_t*, MemSpace>;
 using CellIndexFlag = Kokkos::View<long long, MemSpace>;  // first diverged cell, or "none"
 
+// Elements per population row f(q, .): the cell count, padded so that row q
+// starts 3q cache lines past a multiple of 4 KiB. With unpadded rows a
+// power-of-two grid (n = 2^k per axis) puts the same cell of all 27 rows in
+// one L1 and L2 cache set: the kernel's 54 streams then evict each other
+// (measured on AMD EPYC, AVX2: D3Q27 BGK at 32^3 ran at half the speed of
+// 30^3 or 33^3). 3 is odd, so 27 rows take 27 distinct sets of the 64.
+// Cells past cells() are allocated and never read or written by the kernels.
+inline long long populationRowLength(long long cells, int realBytes) {
+  constexpr long long page = 4096, offset = 3 * 64;
+  const long long bytes = cells * realBytes;
+  const long long pad = ((offset - bytes % page) % page + page) % page;
+  return cells + pad / realBytes;
+}
+
 // Host-side loops (OpenMP, Serial) walk whole x-lines per work item so the
 // inner loop is unit-stride; device spaces take one cell per work item.
 constexpr bool lineWiseLoops =

@@ -127,21 +127,25 @@ struct StreamCollideKernel {
       uF = ux * Fx + uy * Fy + uz * Fz;
     }
     // f* = f - K(f - feq + S/2) + S = feq + (I - K) h + S/2, h = f - feq + S/2:
-    // only h stays live through the moment transforms, f is not needed again.
+    // f is not needed again once h is formed.
     // (f - feq = g - (feq - w) in the zero-centred storage.)
-    T h[d3q27::Q];
+    T feq[d3q27::Q], h[d3q27::Q], halfSource[d3q27::Q];
+    equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
+    if (Forcing) {
+      guoSources(ux, uy, uz, Fx, Fy, Fz, uF, halfSource);
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) halfSource[q] *= Real(0.5);
+    }
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
-      const T cu = dotLattice(q, ux, uy, uz);
-      h[q] = f[q] - equilibriumDeviation(q, drho, rho, cu, u2);
-      if (Forcing) h[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
+      h[q] = f[q] - feq[q];
+      if (Forcing) h[q] += halfSource[q];
     }
     Collision::relax(h, omega, rates);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
-      const T cu = dotLattice(q, ux, uy, uz);
-      fOut[q] = equilibriumDeviation(q, drho, rho, cu, u2) + h[q];
-      if (Forcing) fOut[q] += Real(0.5) * guoSource(q, cu, uF, Fx, Fy, Fz);
+      fOut[q] = feq[q] + h[q];
+      if (Forcing) fOut[q] += halfSource[q];
     }
     return alarm;
   }
@@ -202,12 +206,13 @@ struct StreamCollideKernel {
       zHi = sh.index(0, y, hi);
     }
     unsigned alarm = CellCalm;
-    // Packs start at 1, 1 + lanes, ...; the last one is shifted back to end
-    // at nx - 2, recomputing a few cells (same inputs, same result) rather
-    // than leaving them to the slower cell-by-cell path.
+    // Packs start at 1, then at cells whose index is a multiple of lanes
+    // (rows start aligned, populationRowLength: the stores are aligned to the
+    // vector, none split across cache lines), the last one shifted back to end
+    // at nx - 2: a few cells are computed twice (same inputs, same result)
+    // rather than left to the slower cell-by-cell path.
     const int last = nx - 1 - lanes;
-    for (int start = 1; last >= 1 && start <= last + lanes - 1; start += lanes) {
-      const int x = start < last ? start : last;
+    for (int x = 1; last >= 1;) {
       Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
@@ -226,6 +231,9 @@ struct StreamCollideKernel {
         for (int a = 0; a < 3; ++a) u[a].store(&les.velocityNew(a, here + x));
         nuT.store(&les.eddyViscosity(here + x));
       }
+      if (x == last) break;
+      const long long next = ((here + x) / lanes + 1) * lanes - here;
+      x = next < last ? int(next) : last;
     }
     if (last < 1)  // line shorter than a pack
       for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);

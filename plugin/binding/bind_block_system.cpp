@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <tuple>
+
 #include "pkg/dem/BlockSystem.hpp"
 #include "plugin/binding/arrays.hpp"
 #include "plugin/binding/bindings.hpp"
@@ -109,8 +111,34 @@ void bindBlockSystem(py::module_& m) {
            py::arg("verlet_margin") = kBlockSystemParameters.at("verlet_margin").number,
            py::arg("solver") = kBlockSystemParameters.at("solver").choice(0),
            systemHelp().c_str())
-      .def("add_shape", whenIdle("BlockSystem.add_shape", &BlockSystem::addShape), py::arg("block"),
-           "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes.")
+      .def("add_shape",
+           [](BlockSystem& s, const rockscour::dem::ConvexBlock& block, const std::vector<int>& kinds, const std::vector<int>& planes) {
+             RunGuard::requireIdle(&s, "BlockSystem.add_shape");
+             if (kinds.size() != planes.size())
+               throw std::invalid_argument("face_kinds and face_planes must have one entry per face each (" +
+                                           std::to_string(kinds.size()) + " and " + std::to_string(planes.size()) +
+                                           " given)");
+             std::vector<rockscour::dem::FaceTag> tags;
+             for (std::size_t i = 0; i < kinds.size(); ++i) tags.push_back({kinds[i], planes[i]});
+             return s.addShape(block, std::move(tags));
+           },
+           py::arg("block"), py::arg("face_kinds") = std::vector<int>(), py::arg("face_planes") = std::vector<int>(),
+           "Register a ConvexBlock's shape; returns its index. Its body frame is its centroid and principal axes. "
+           "face_kinds / face_planes (one per face, as RockMass gives them): the joint set (>= 0), region (-1) or "
+           "fictitious (-2) face, and the id of the plane that made it; two blocks touching along faces of one plane "
+           "take that plane's strength (set_joint_strengths).")
+      .def("set_joint_strengths",
+           [](BlockSystem& s, const std::vector<std::tuple<double, double, double>>& sets,
+              const std::tuple<double, double, double>& intact) {
+             RunGuard::requireIdle(&s, "BlockSystem.set_joint_strengths");
+             std::vector<rockscour::dem::JointStrength> v;
+             for (const auto& [phi, c, t] : sets) v.push_back({phi, c, t});
+             s.setJointStrengths(std::move(v), {std::get<0>(intact), std::get<1>(intact), std::get<2>(intact)});
+           },
+           py::arg("sets"), py::arg("intact"),
+           "(friction_angle [rad], cohesion [Pa], tensile_strength [Pa]) per rock mass joint set, and of the intact "
+           "rock (fictitious faces). A contact along one plane with cohesion or tension starts bonded when it first "
+           "forms and never re-bonds once broken.")
       .def("set_block_ids", whenIdle("BlockSystem.set_block_ids", &BlockSystem::setBlockIds), py::arg("ids"),
            "How messages name the blocks: one id per block (e.g. YADE body ids: 'body 17'), or [] for their "
            "indices ('block 2'). Adding or removing blocks clears them.")

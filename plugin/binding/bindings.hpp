@@ -18,4 +18,5 @@ void bindContactLp(pybind11::module_& m);    // overlap LP, analytic centre (bin
 void bindBlockSystem(pybind11::module_& m);  // contact law + integration (bind_block_system.cpp)
 void bindYadeExchange(pybind11::module_& m);  // YADE body states in, loads out (bind_yade_exchange.cpp)
 void bindCoupling(pybind11::module_& m);       // fluid-solid coupling (bind_coupling.cpp)
+void bindRockMass(pybind11::module_& m);       // joint sets, rock mass generator (bind_rock_mass.cpp)
 }  // namespace rockscour::binding

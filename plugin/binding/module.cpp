@@ -96,6 +96,7 @@ PYBIND11_MODULE(_core, m) {
   rockscour::binding::bindCollider(m);
   rockscour::binding::bindContactLp(m);
   rockscour::binding::bindBlockSystem(m);
+  rockscour::binding::bindRockMass(m);
   rockscour::binding::bindCoupling(m);
   rockscour::binding::bindYadeExchange(m);  // YadeBodies derives from bindCoupling's RigidBodyAccessor
 }
