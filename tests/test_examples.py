@@ -108,3 +108,34 @@ def test_yade_inclined_flow_example(tmp_path):
     assert travel[-1] > 1.5 * travel[len(travel) // 2] > 0  # and the block slides, faster as the flow grows
     assert os.path.exists(os.path.join(tmp_path, "water", "water.pvd"))
     assert len(list(tmp_path.glob("blocks-polyhedra-*.vtk"))) >= 2
+
+
+def test_yade_rock_slope_example_small(tmp_path):
+    """The rock slope example (--small: a 4 m slice, about 180 blocks, 1 s):
+    every block that block theory finds removable by translation under
+    gravity moves; the others that move hang together with those through
+    moved neighbours (dragged, pushed or turned by the released mass, which
+    a translation analysis leaves out); the blocks that stay barely move
+    (elastic settling); the ParaView series and the PNG are written."""
+    import json
+    import shutil
+    if shutil.which("yade") is None:
+        import pytest
+        pytest.skip("YADE not installed")
+    script = os.path.join(REPO, "examples", "yade_rock_slope.py")
+    run = subprocess.run(["yade", "-n", "-x", script, str(tmp_path), "--small"], capture_output=True, text=True,
+                         timeout=600, cwd=tmp_path)
+    print(run.stdout[-2500:])
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    removable, moved = set(summary["removable"]), set(summary["moved"])
+    assert 150 <= summary["blocks"] <= 300 and removable
+    assert removable <= moved
+    assert summary["moved_unconnected"] == []
+    stayed = [d for i, d in summary["displacement"].items() if int(i) not in moved]
+    assert max(stayed) < 0.05  # m: settling on soft joints, far below the 0.1 m of the moved
+    assert summary["released_volume_m3"] > 0
+    assert (tmp_path / "slope.png").stat().st_size > 1000
+    with open(tmp_path / "blocks.pvd") as f:
+        listed = re.findall(r'file="([^"]+)"', f.read())
+    assert len(listed) >= 5 and all((tmp_path / name).exists() for name in listed)

@@ -324,3 +324,28 @@ def test_wedge_slides_below_and_holds_above_the_hoek_bray_factor_of_safety(facto
         assert distance > 0.5 * rigid and moved @ line > 0.99 * distance and speed > 0.5 * rigid * 2 / t
     else:
         assert distance < 5e-4 and speed < 1e-3
+
+
+def test_json_and_vtk_output_read_back(tmp_path):
+    import json
+    mass = oblique_mass()
+    mass.write_json(tmp_path / "blocks.json")
+    data = json.loads((tmp_path / "blocks.json").read_text())
+    assert len(data["blocks"]) == len(mass)
+    assert sum(b["volume"] for b in data["blocks"]) == pytest.approx(BOX_VOLUME, rel=1e-12)
+    assert {f["joint_set"] for b in data["blocks"] for f in b["faces"]} == {-1, 0, 1, 2}
+    mass.write_vtk(tmp_path / "blocks.vtu")
+    from vtkmodules.vtkFiltersVerdict import vtkCellSizeFilter
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+    reader = vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(tmp_path / "blocks.vtu"))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfCells() == len(mass)
+    sizes = vtkCellSizeFilter()
+    sizes.SetInputData(grid)
+    sizes.Update()
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    volume = vtk_to_numpy(sizes.GetOutput().GetCellData().GetArray("Volume"))
+    assert np.allclose(volume, mass.volumes, rtol=1e-9)  # VTK's own polyhedron volumes
+    assert np.array_equal(vtk_to_numpy(grid.GetCellData().GetArray("block_id")), np.arange(len(mass)))

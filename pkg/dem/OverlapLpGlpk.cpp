@@ -68,7 +68,19 @@ OverlapLpResult solveOverlapGlpk(PlaneSpan a, PlaneSpan b) {
   // slightly violated, a reduced cost slightly negative): too coarse for a reference.
   parameters.tol_bnd = 1e-12;
   parameters.tol_dj = 1e-12;
-  const int rc = glp_simplex(lp.get(), &parameters);
+  // The tight tolerances can stall the simplex on a highly degenerate vertex
+  // (the faces of a rock mass meet many at a point, exactly): it then stops at
+  // the iteration cap and solves again at GLPK's default tolerances, so that
+  // it never hangs (measured: a 189-block rock mass hung in glp_simplex).
+  parameters.it_lim = 20 * m + 200;
+  int rc = glp_simplex(lp.get(), &parameters);
+  if (rc == GLP_EITLIM) {
+    glp_init_smcp(&parameters);
+    parameters.msg_lev = GLP_MSG_OFF;
+    parameters.it_lim = 200 * m + 2000;
+    glp_std_basis(lp.get());
+    rc = glp_simplex(lp.get(), &parameters);
+  }
   const int status = glp_get_status(lp.get());
   if (status == GLP_UNBND)
     throw std::invalid_argument("overlap LP is unbounded: the planes of the two blocks enclose no bounded region");

@@ -6,16 +6,18 @@ the engines and helpers of the plugin. The compiled core is ``rockscour._core``.
 from . import _core
 from ._core import DivergenceError, MachWarning, kokkos_info
 from .fluid import Fluid, FACES
+from .rockmass import IntactRock, Joint, JointSet, Region, RockMass, read_sparkrocks
 
-__all__ = ["Fluid", "FACES", "DivergenceError", "MachWarning", "kokkos_info"]
+__all__ = ["Fluid", "FACES", "DivergenceError", "MachWarning", "kokkos_info", "IntactRock", "Joint", "JointSet",
+           "Region", "RockMass", "read_sparkrocks"]
 
 import sys as _sys
 
 if "yade.wrapper" in _sys.modules:  # inside YADE: its engines and body helpers
     from .block_engine import BlockEngine
     from .fluid_engine import FluidEngine
-    from .yade_blocks import BlockMat, block, boxBlock, boxWalls, defaultBlockMat, planeWall
+    from .yade_blocks import BlockMat, block, boxBlock, boxWalls, defaultBlockMat, planeWall, rockMass
     from .yade_engine import EngineError
 
     __all__ += ["BlockEngine", "BlockMat", "block", "boxBlock", "boxWalls", "defaultBlockMat", "planeWall",
-                "EngineError", "FluidEngine"]
+                "rockMass", "EngineError", "FluidEngine"]

@@ -64,6 +64,8 @@ class BlockEngine(PluginEngine):
         self._shapes = {}                      # vertex bytes -> (shape index, offset, turn)
         self._dt = None
         self._lastDt = None
+        self._rockMasses = {}                  # id(RockMassFaces) -> (it, (set offset, plane id offset))
+        self._planeIds = 0                     # plane ids taken by the rock masses so far
 
     def _attributeChanged(self, name):
         system = getattr(self, "_system", None)
@@ -228,10 +230,15 @@ class BlockEngine(PluginEngine):
             self._system = _core.BlockSystem(gravity=(0.0, 0.0, 0.0), damping=0.0,
                                              verlet_margin=self.verletMargin, solver=self.solver)
         vertices = np.array([v.__getinitargs__() for v in b.shape.v], dtype=float)
-        key = vertices.tobytes()
+        faces = getattr(b, "rockscourFaces", None)  # a rock mass block (rockscour.rockMass)
+        key = vertices.tobytes() if faces is None else ("rock mass", i)
         if key not in self._shapes:  # a pile of equal blocks shares one shape
             shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
-            self._shapes[key] = (self._system.add_shape(shape), *self._system.defined_pose(shape))
+            if faces is None:
+                index = self._system.add_shape(shape)
+            else:
+                index = self._system.add_shape(shape, *self._faceTags(i, b, shape, faces))
+            self._shapes[key] = (index, *self._system.defined_pose(shape))
         index, offset, turn = self._shapes[key]
         s = b.state
         pos, ori = np.array(s.pos.__getinitargs__()), np.array(s.ori.__getinitargs__())
@@ -245,6 +252,36 @@ class BlockEngine(PluginEngine):
         self._states.append(s)
         self._dynamic.append(b.dynamic)
         self._frames.append(s, np.asarray(offset), np.asarray(turn))
+
+    def _faceTags(self, i, b, shape, faces):
+        """Joint set and plane of each face of `shape` (in YADE's body frame), from the
+        rock mass's tags of the same faces, renumbered so that several rock masses
+        in one scene keep their sets and planes apart."""
+        normals, kinds, planes = faces
+        table = b.rockscourRockMass
+        if id(table) not in self._rockMasses:
+            setOffset = sum(len(t.sets) for t, _ in self._rockMasses.values())
+            planeOffset = self._planeIds
+            intact = self._rockMasses and next(iter(self._rockMasses.values()))[0].intact
+            if intact and tuple(intact) != tuple(table.intact):
+                raise EngineError(f"{self.name}: body {i}: rock masses with different intact-rock strengths "
+                                  f"({intact} and {table.intact}) in one scene are not supported")
+            self._rockMasses[id(table)] = (table, (setOffset, planeOffset))
+            self._planeIds += table.planeCount
+            sets = [s for t, _ in self._rockMasses.values() for s in t.sets]
+            self._system.set_joint_strengths(sets, table.intact)
+        setOffset, planeOffset = self._rockMasses[id(table)][1]
+        normals = np.asarray(normals)
+        outKinds, outPlanes = [], []
+        for n in np.asarray(shape.normals):
+            f = int(np.argmax(normals @ n))
+            if normals[f] @ n < 1 - 1e-9:
+                raise EngineError(f"{self.name}: body {i}: its Polyhedra has a face (normal {n.tolist()}) that "
+                                  f"its rock mass faces (rockscourFaces) do not have: was its shape changed?")
+            k = kinds[f]
+            outKinds.append(k + setOffset if k >= 0 else k)
+            outPlanes.append(planes[f] + planeOffset if planes[f] >= 0 else planes[f])
+        return outKinds, outPlanes
 
     def _materialIndex(self, mat):
         if id(mat) not in self._materials:

@@ -366,59 +366,20 @@ class RockMass:
                        "blocks": self.to_json()}, f)
 
     def write_vtk(self, path, fields=None):
-        """The blocks as a VTK unstructured grid of polyhedra (.vtu, ParaView):
-        cell data block id, volume, and ``fields`` (name -> per-block array);
-        per face (as a polygon surface, path with .faces.vtp) the joint set."""
-        from vtkmodules.util.numpy_support import numpy_to_vtk
-        from vtkmodules.vtkCommonCore import vtkIdList, vtkPoints
-        from vtkmodules.vtkCommonDataModel import VTK_POLYHEDRON, vtkCellArray, vtkPolyData, vtkUnstructuredGrid
-        from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter, vtkXMLUnstructuredGridWriter
-
-        points, grid = vtkPoints(), vtkUnstructuredGrid()
-        surface, polys = vtkPolyData(), vtkCellArray()
-        face_set, face_block = [], []
-        base = 0
-        for i in range(len(self)):
-            corners = np.asarray(self.blocks.corners(i))
-            for c in corners:
-                points.InsertNextPoint(*c)
-            loops = self.blocks.loops(i)
-            ids = vtkIdList()
-            ids.InsertNextId(len(loops))
-            for loop in loops:
-                ids.InsertNextId(len(loop))
-                for v in loop:
-                    ids.InsertNextId(base + v)
-                polys.InsertNextCell(len(loop), [base + v for v in loop])
-            face_set += self.face_kinds(i)
-            face_block += [i] * len(loops)
-            grid.InsertNextCell(VTK_POLYHEDRON, ids)
-            base += len(corners)
-        grid.SetPoints(points)
-        arrays = {"block_id": np.arange(len(self), dtype=float), "volume": self.volumes}
-        arrays.update({k: np.asarray(v, dtype=float) for k, v in (fields or {}).items()})
-        for name, values in arrays.items():
-            a = numpy_to_vtk(np.ascontiguousarray(values), deep=True)
-            a.SetName(name)
-            grid.GetCellData().AddArray(a)
-        w = vtkXMLUnstructuredGridWriter()
-        w.SetFileName(str(path))
-        w.SetInputData(grid)
-        if not w.Write():
-            raise OSError(f"could not write {path}")
-        surface.SetPoints(points)
-        surface.SetPolys(polys)
-        for name, values in (("joint_set", face_set), ("block_id", face_block)):
-            a = numpy_to_vtk(np.asarray(values, dtype=float), deep=True)
-            a.SetName(name)
-            surface.GetCellData().AddArray(a)
-        faces_path = str(path).rsplit(".", 1)[0] + ".faces.vtp"
-        w = vtkXMLPolyDataWriter()
-        w.SetFileName(faces_path)
-        w.SetInputData(surface)
-        if not w.Write():
-            raise OSError(f"could not write {faces_path}")
-        return faces_path
+        """The blocks as polyhedron cells for ParaView (.vtu): cell data
+        block_id, volume, the number of faces made by each joint set
+        (``faces_set_k``) and fictitious faces, and ``fields`` (name ->
+        per-block values)."""
+        from .vtk_blocks import write_polyhedra
+        n = len(self)
+        kinds = [self.face_kinds(i) for i in range(n)]
+        cell = {"block_id": np.arange(n, dtype=float), "volume": self.volumes,
+                "faces_fictitious": [k.count(FACE_FICTITIOUS) for k in kinds]}
+        for s in range(len(self.joint_sets)):
+            cell[f"faces_set_{s}"] = [k.count(s) for k in kinds]
+        cell.update(fields or {})
+        write_polyhedra(path, [self.blocks.corners(i) for i in range(n)], [self.blocks.loops(i) for i in range(n)],
+                        cell)
 
 
 # --------------------------------------------------------------------- SparkRocks input

@@ -13,7 +13,7 @@ import yade.wrapper as _yw
 from yade.minieigenHP import Vector3
 
 from . import _core
-from .blocks import box, box_wall_slabs, plane_slab
+from .blocks import box, box_wall_slabs, plane_slab, rotate
 from .yade_engine import declared, documented, setAttributes
 
 O = _yw.Omega()
@@ -108,6 +108,49 @@ def boxWalls(lo, hi, thickness, lid=False, material=-1, **kw):
     return [_bodyOf(s, _blockMat(material), True, **kw) for s in box_wall_slabs(lo, hi, thickness, lid)]
 
 
+class RockMassFaces:
+    """What BlockEngine needs of a rock mass besides the bodies: the joint
+    sets' strengths and the intact rock's (rockscour.rockmass), shared by
+    every body of one mass (``body.rockscourRockMass``)."""
+
+    def __init__(self, mass):
+        self.sets, self.intact = mass.joint_strengths()
+        self.planeCount = 1 + max((max(mass.face_planes(i)) for i in range(len(mass))), default=-1)
+
+
+def rockMass(mass, material=-1, fixed=None, color=None, wire=False, mask=1):
+    """The blocks of a :class:`rockscour.rockmass.RockMass` as YADE bodies,
+    for ``O.bodies.append(...)``:
+
+    :param mass: the rock mass.
+    :param material: a BlockMat (its stiffnesses, density and, for faces that
+        are not joints of a set, its strengths), index or label; -1: the default.
+    :param fixed: None, a callable of a block's centroid, or a plane (point,
+        normal): blocks whose centroid lies on the normal's negative side
+        (below a basal plane with normal up) are fixed.
+
+    Each body keeps its faces' joint set and plane (``body.rockscourFaces``),
+    so the BlockEngine gives a contact along faces of one joint the set's
+    friction, cohesion and tension, and bonds fictitious faces with the
+    intact rock's strength (not kept by O.save)."""
+    from .rockmass import RockMass
+    if not isinstance(mass, RockMass):
+        raise TypeError(f"mass must be a rockscour.rockmass.RockMass, not {type(mass).__name__}")
+    mat = _blockMat(material)
+    table = RockMassFaces(mass)
+    mask_fixed = mass._fixed_mask(fixed)
+    bodies = []
+    for i in range(len(mass)):
+        shape = mass.block(i)
+        b = _bodyOf(shape, mat, bool(mask_fixed[i]), color, wire, False, mask)
+        # the faces' outward normals in the body's frame (YADE's Polyhedra frame)
+        conj = np.array(b.state.ori.__getinitargs__()) * np.array([1.0, -1.0, -1.0, -1.0])  # (w, x, y, z)
+        b.rockscourFaces = (rotate(conj, np.asarray(shape.normals)), mass.face_kinds(i), mass.face_planes(i))
+        b.rockscourRockMass = table
+        bodies.append(b)
+    return bodies
+
+
 def _bodyOf(shape, mat, fixed, color=None, wire=False, highlight=False, mask=1):
     b = _yw.Body()
     b.shape = _yw.Polyhedra(v=[Vector3(*v) for v in shape.vertices], color=color or _yu.randomColor(),
@@ -123,4 +166,4 @@ def _bodyOf(shape, mat, fixed, color=None, wire=False, highlight=False, mask=1):
     return b
 
 
-__all__ = ["BlockMat", "defaultBlockMat", "block", "boxBlock", "planeWall", "boxWalls"]
+__all__ = ["BlockMat", "defaultBlockMat", "block", "boxBlock", "planeWall", "boxWalls", "rockMass", "RockMassFaces"]
