@@ -1,27 +1,28 @@
 # Rock slope failure in an ordinary YADE script (the seed's example 6.1):
 #
-#     yade -n -x examples/yade_rock_slope.py [OUT] [--small]
+#     yade -n -j2 -x examples/yade_rock_slope.py [OUT] [--small]
 #
 # A rock slope 20 m high with a 65 degree face (dipping east, +x) above a
 # 5 m toe platform is cut into blocks by three joint sets:
-#   J1  dip 35, dip direction 090, spacing 2.0 m x SCALE, friction 28 deg -
+#   J1  dip 40, dip direction 090, spacing 2.0 m x SCALE, friction 28 deg -
 #       daylighting: it dips out of the face, flatter than it;
 #   J2  dip 50, dip direction 270, spacing 2.5 m x SCALE, friction 35 deg;
 #   J3  dip 90, dip direction 000, spacing 3.0 m x SCALE, friction 35 deg;
-# the seam between the slope and the platform (two convex pieces) is a
-# fictitious face, bonded with the intact rock's strength. Blocks below the
+# the seams between the convex pieces of the region (the slope above the
+# toe's level, the rock under it, the platform) are fictitious faces, bonded
+# with the intact rock's strength. Blocks below the
 # basal plane z = 5 m (the toe's level) and at the back (x < 2 m) are fixed;
 # fixed walls at y = 0 and y = WIDTH stand for the rock on either side
 # (a slice of a long slope). Blocks resting on
-# J1 faces that daylight slide (tan 28 / tan 35 = 0.76 < 1), and those above
+# J1 faces that daylight slide (tan 28 / tan 40 = 0.63 < 1), and those above
 # them follow or topple.
 #
 # Writes to OUT (default yade_rock_slope_output): blocks.pvd (a ParaView
 # series: displacement and velocity per block), slope.png (released volume
 # and run-out against time), moved.txt (the blocks that moved, their
 # displacement) and summary.json. --small (the test's) runs a 4 m wide slice
-# of about 200 blocks; the full run (about 1 250 blocks) takes about 6 minutes
-# on 2 cores.
+# of about 200 blocks; the full run (1 144 blocks, 2.5 s) took 4 minutes on
+# 2 cores (yade -j2, AMD EPYC).
 import json
 import math
 import os
@@ -40,9 +41,9 @@ SMALL = "--small" in sys.argv
 OUT = args[0] if args else "yade_rock_slope_output"
 os.makedirs(OUT, exist_ok=True)
 
-HEIGHT, FACE_DIP, TOE_X, TOE_Z = 20.0, 65.0, 20.0, 5.0  # [m], [deg], [m], [m]
-WIDTH = 4.0 if SMALL else 12.0                          # along y (strike of the face) [m]
-SCALE = 1.0 if SMALL else 0.35                          # joint spacings x SCALE
+HEIGHT, FACE_DIP, TOE_X, TOE_Z = 20.0, 65.0, 20.0, 1.5  # [m], [deg], [m], [m]
+WIDTH = 4.0 if SMALL else 10.0                          # along y (strike of the face) [m]
+SCALE = 1.0 if SMALL else 0.45                          # joint spacings x SCALE
 MIN_RADIUS = (0.1 if SMALL else 0.2) * SCALE            # SparkRocks' minRadius [m]
 MAX_ASPECT_RATIO = 12                                   # SparkRocks' maxAspectRatio
 BASE_Z, BACK_X = TOE_Z, 2.0                             # blocks below / behind are fixed [m]
@@ -54,24 +55,29 @@ FRAMES = 10 if SMALL else 40                            # ParaView frames
 face = rm.normal_from_orientation(dip=FACE_DIP, dip_direction=90)  # out of the slope, upwards
 toe = np.array([TOE_X, 0.0, TOE_Z])
 sides = [[0, 1, 0], [0, -1, 0]]
+# Three convex pieces: the slope above the toe's level, the rock under it,
+# and the toe platform in front; their seams are fictitious faces. No block
+# straddles the basal plane z = TOE_Z, so the fixed ones end there.
 slope = rm.Region([(np.array([face, [0, 0, 1], [0, 0, -1], [-1, 0, 0]] + sides),
-                    [face @ toe, TOE_Z + HEIGHT, 0.0, 0.0, WIDTH, 0.0])])
+                    [face @ toe, TOE_Z + HEIGHT, -TOE_Z, 0.0, WIDTH, 0.0])])
+under = rm.Region([(np.array([face, [0, 0, 1], [0, 0, -1], [-1, 0, 0]] + sides),
+                    [face @ toe, TOE_Z, 0.0, 0.0, WIDTH, 0.0])])
 platform = rm.Region([(np.array([-face, [0, 0, 1], [0, 0, -1], [1, 0, 0]] + sides),
                        [-(face @ toe), TOE_Z, 0.0, TOE_X + 12.0, WIDTH, 0.0])])
-sets = [rm.JointSet(dip=35, dip_direction=90, spacing=2.0 * SCALE, friction_angle=math.radians(28), name="J1"),
+sets = [rm.JointSet(dip=40, dip_direction=90, spacing=2.0 * SCALE, friction_angle=math.radians(28), name="J1"),
         rm.JointSet(dip=50, dip_direction=270, spacing=2.5 * SCALE, friction_angle=math.radians(35), name="J2"),
         rm.JointSet(dip=90, dip_direction=0, spacing=3.0 * SCALE, friction_angle=math.radians(35), name="J3")]
 t0 = time.perf_counter()
-mass = rm.RockMass(rm.Region.union(slope, platform), sets, min_radius=MIN_RADIUS, max_aspect_ratio=MAX_ASPECT_RATIO,
+mass = rm.RockMass(rm.Region.union(slope, under, platform), sets, min_radius=MIN_RADIUS, max_aspect_ratio=MAX_ASPECT_RATIO,
                    intact=rm.IntactRock(friction_angle=math.radians(45), cohesion=2e6, tensile_strength=1e6))
 print(f"rock mass: {len(mass)} blocks ({mass.volumes.sum():.1f} m^3) in {time.perf_counter() - t0:.3f} s, "
       f"{mass.blocks.rejected_cuts} cuts left out (min_radius, max_aspect_ratio)")
 mass.write_vtk(os.path.join(OUT, "rock_mass.vtu"))
 
-# Soft joints (0.3 GPa/m, as with clay infill) keep the time step of the
+# Soft joints (0.1 GPa/m, as with clay infill) keep the time step of the
 # smallest blocks large enough for a run of minutes; the kinematics does not
 # depend on the stiffness.
-rock = BlockMat(label="rock", density=2650, normalStiffness=3e8, shearStiffness=1.5e8,
+rock = BlockMat(label="rock", density=2650, normalStiffness=1e8, shearStiffness=5e7,
                 frictionAngle=math.radians(35), normalDamping=0.3)
 O.materials.append(rock)
 fixed = lambda c: c[2] < BASE_Z or c[0] < BACK_X  # noqa: E731

@@ -123,7 +123,7 @@ def test_yade_rock_slope_example_small(tmp_path):
         import pytest
         pytest.skip("YADE not installed")
     script = os.path.join(REPO, "examples", "yade_rock_slope.py")
-    run = subprocess.run(["yade", "-n", "-x", script, str(tmp_path), "--small"], capture_output=True, text=True,
+    run = subprocess.run(["yade", "-n", "-j2", "-x", script, str(tmp_path), "--small"], capture_output=True, text=True,
                          timeout=600, cwd=tmp_path)
     print(run.stdout[-2500:])
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]

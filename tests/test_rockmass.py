@@ -140,6 +140,9 @@ def test_non_convex_region_as_a_union_has_fictitious_seams():
     assert len(seams) == 6  # every block touches the seam z = 1 (0 < x < 2)
     with pytest.raises(ValueError, match="overlap"):
         rm.RockMass(rm.Region.union(rm.Region.box((0, 0, 0), (2, 2, 2)), rm.Region.box((1, 1, 1), (3, 3, 3))), [])
+    # pieces touching along an edge only share no face: no seam
+    edge = rm.RockMass(rm.Region.union(rm.Region.box((0, 0, 0), (1, 1, 1)), rm.Region.box((1, 0, 1), (2, 1, 2))), [])
+    assert all(rm.FACE_FICTITIOUS not in edge.face_kinds(i) for i in range(len(edge)))
 
 
 def test_min_radius_and_aspect_ratio_reject_cuts_but_keep_the_volume():
@@ -349,3 +352,10 @@ def test_json_and_vtk_output_read_back(tmp_path):
     volume = vtk_to_numpy(sizes.GetOutput().GetCellData().GetArray("Volume"))
     assert np.allclose(volume, mass.volumes, rtol=1e-9)  # VTK's own polyhedron volumes
     assert np.array_equal(vtk_to_numpy(grid.GetCellData().GetArray("block_id")), np.arange(len(mass)))
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+    faces = vtkXMLPolyDataReader()
+    faces.SetFileName(str(tmp_path / "blocks.faces.vtp"))
+    faces.Update()
+    sets = vtk_to_numpy(faces.GetOutput().GetCellData().GetArray("joint_set"))
+    assert len(sets) == sum(len(mass.face_kinds(i)) for i in range(len(mass)))
+    assert np.array_equal(sets, [k for i in range(len(mass)) for k in mass.face_kinds(i)])

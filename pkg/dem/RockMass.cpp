@@ -40,6 +40,32 @@ struct PlanesOf {
   PlaneSpan span() const { return {normals.data(), offsets.data(), int(normals.size())}; }
 };
 
+// Area that face `f` of cell `a` shares with face `g` of cell `b`, the two on
+// one plane with opposite normals: f's polygon clipped by g's edges.
+double sharedArea(const ConvexCell& a, const CellFace& f, const ConvexCell& b, const CellFace& g) {
+  std::vector<Eigen::Vector3d> polygon;
+  for (int v : f.loop) polygon.push_back(a.corners[v]);
+  const std::size_t m = g.loop.size();
+  for (std::size_t k = 0; k < m && polygon.size() >= 3; ++k) {
+    const Eigen::Vector3d p = b.corners[g.loop[k]], q = b.corners[g.loop[(k + 1) % m]];
+    const Eigen::Vector3d out = (q - p).cross(g.normal);  // g's loop is counter-clockwise about g.normal
+    std::vector<Eigen::Vector3d> kept;
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const Eigen::Vector3d& u = polygon[i];
+      const Eigen::Vector3d& w = polygon[(i + 1) % polygon.size()];
+      const double su = out.dot(u - p), sw = out.dot(w - p);
+      if (su <= 0) kept.push_back(u);
+      if ((su < 0 && sw > 0) || (su > 0 && sw < 0)) kept.push_back(u + (su / (su - sw)) * (w - u));
+    }
+    polygon.swap(kept);
+  }
+  if (polygon.size() < 3) return 0;
+  Eigen::Vector3d twice = Eigen::Vector3d::Zero();
+  for (std::size_t i = 1; i + 1 < polygon.size(); ++i)
+    twice += (polygon[i] - polygon[0]).cross(polygon[i + 1] - polygon[0]);
+  return 0.5 * std::abs(twice.dot(f.normal));
+}
+
 Region buildRegion(const RockMassSpec& spec, int& nextPlane) {
   if (spec.region.empty()) refuse("region: no convex piece given");
   Region r;
@@ -72,10 +98,11 @@ Region buildRegion(const RockMassSpec& spec, int& nextPlane) {
       if (clearance < -1e-6 * r.radius)
         refuse("region pieces " + std::to_string(i) + " and " + std::to_string(j) + " overlap (by a ball of radius " +
                number(-clearance) + " m): a non-convex region is a union of convex pieces that only touch");
-      // Seams: a face of i against a face of j, on one plane.
+      // Seams: a face of i against a face of j, on one plane, sharing area.
       for (CellFace& fi : r.pieces[i].faces)
         for (CellFace& fj : r.pieces[j].faces)
-          if (fi.normal.dot(fj.normal) < -1 + 1e-12 && std::abs(fi.offset + fj.offset) <= tol) {
+          if (fi.normal.dot(fj.normal) < -1 + 1e-12 && std::abs(fi.offset + fj.offset) <= tol &&
+              sharedArea(r.pieces[i], fi, r.pieces[j], fj) > 1e-12 * r.radius * r.radius) {
             const int id = fi.tag.kind == FaceTag::kFictitiousFace ? fi.tag.plane : nextPlane++;
             fi.tag = {FaceTag::kFictitiousFace, id};
             fj.tag = {FaceTag::kFictitiousFace, id};

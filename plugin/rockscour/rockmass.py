@@ -369,8 +369,10 @@ class RockMass:
         """The blocks as polyhedron cells for ParaView (.vtu): cell data
         block_id, volume, the number of faces made by each joint set
         (``faces_set_k``) and fictitious faces, and ``fields`` (name ->
-        per-block values)."""
-        from .vtk_blocks import write_polyhedra
+        per-block values); and their faces as polygons beside it
+        (``<stem>.faces.vtp``: per face joint_set (-1 region, -2 fictitious),
+        plane and block_id). Returns the .vtp's path."""
+        from .vtk_blocks import write_faces, write_polyhedra
         n = len(self)
         kinds = [self.face_kinds(i) for i in range(n)]
         cell = {"block_id": np.arange(n, dtype=float), "volume": self.volumes,
@@ -378,8 +380,15 @@ class RockMass:
         for s in range(len(self.joint_sets)):
             cell[f"faces_set_{s}"] = [k.count(s) for k in kinds]
         cell.update(fields or {})
-        write_polyhedra(path, [self.blocks.corners(i) for i in range(n)], [self.blocks.loops(i) for i in range(n)],
-                        cell)
+        corners = [self.blocks.corners(i) for i in range(n)]
+        loops = [self.blocks.loops(i) for i in range(n)]
+        write_polyhedra(path, corners, loops, cell)
+        faces_path = str(path).rsplit(".", 1)[0] + ".faces.vtp"
+        write_faces(faces_path, corners, loops,
+                    {"joint_set": [k for ks in kinds for k in ks],
+                     "plane": [p for i in range(n) for p in self.face_planes(i)],
+                     "block_id": [i for i in range(n) for _ in kinds[i]]})
+        return faces_path
 
 
 # --------------------------------------------------------------------- SparkRocks input

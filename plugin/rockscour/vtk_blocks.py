@@ -45,6 +45,40 @@ def write_polyhedra(path, corners, faces, cell_fields=None):
         raise OSError(f"VTK could not write {path}")
 
 
+def write_faces(path, corners, faces, face_fields):
+    """Write the blocks' faces as polygons (.vtp), with per-face data
+    ``face_fields``: name -> one value per face, blocks in order."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
+
+    points, polys, surface = vtkPoints(), vtkCellArray(), vtkPolyData()
+    points.SetDataTypeToDouble()
+    base, count = 0, 0
+    for c, loops in zip(corners, faces):
+        for p in np.asarray(c, dtype=float):
+            points.InsertNextPoint(*p)
+        for loop in loops:
+            polys.InsertNextCell(len(loop), [base + int(v) for v in loop])
+            count += 1
+        base += len(c)
+    surface.SetPoints(points)
+    surface.SetPolys(polys)
+    for name, values in face_fields.items():
+        values = np.ascontiguousarray(values, dtype=float)
+        if len(values) != count:
+            raise ValueError(f"face field {name!r} has {len(values)} values for {count} faces")
+        a = numpy_to_vtk(values, deep=True)
+        a.SetName(name)
+        surface.GetCellData().AddArray(a)
+    w = vtkXMLPolyDataWriter()
+    w.SetFileName(str(path))
+    w.SetInputData(surface)
+    if not w.Write():
+        raise OSError(f"VTK could not write {path}")
+
+
 class PolyhedraSeries:
     """A time series of :func:`write_polyhedra` files and the .pvd that
     ParaView opens as one animated data set."""
@@ -76,4 +110,4 @@ class PolyhedraSeries:
         return os.path.join(self.directory, f"{self.name}.pvd")
 
 
-__all__ = ["write_polyhedra", "PolyhedraSeries"]
+__all__ = ["write_polyhedra", "write_faces", "PolyhedraSeries"]
