@@ -5,8 +5,8 @@ SparkRocks' published single-node time per block.
 Scene: a 20 x 20 x 10 m box cut by three persistent oblique sets (dip /
 dip direction 34/020, 70/200, 62/300, spacings s, 1.3 s, 0.9 s), s chosen
 per target count; 'stochastic' adds Fisher scatter (kappa 40), exponential
-spacings and a non-persistent third set (discs of radius 2 s) at about
-10^4 blocks. Timed: the generator call (RockMass(...)), median of
+spacings and a non-persistent third set (discs of radius 2 s, about 850 of
+them) at s = 1.2 m: its fictitious cuts make about 1.7 10^4 blocks. Timed: the generator call (RockMass(...)), median of
 --repeat, each thread count in its own process. The sum of the block
 volumes is checked against the box's (relative error printed).
 
@@ -61,7 +61,7 @@ def make(s, stochastic):
 def worker(a):
     C.core()
     rows = []
-    cases = [(s, False) for s in a.spacings] + [(0.55, True)]
+    cases = [(s, False) for s in a.spacings] + [(1.2, True)]
     for s, stochastic in cases:
         times = []
         for _ in range(a.repeat):

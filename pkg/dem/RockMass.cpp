@@ -137,6 +137,10 @@ struct Cutter {
 struct Joint {
   const JointPlane* plane;
   int id;
+  // A polygon's centre and the largest distance of its corners from it: a
+  // block whose bounding sphere misses this sphere is not cut.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double reach = std::numeric_limits<double>::infinity();
   std::vector<Eigen::Vector3d> sideNormals;
   std::vector<double> sideOffsets;
   std::vector<int> sideIds;
@@ -306,7 +310,13 @@ RockMass generateRockMass(const RockMassSpec& spec) {
   for (const std::vector<JointPlane>& set : planes) {
     std::vector<Joint> joints;
     for (const JointPlane& p : set) {
-      Joint j{&p, nextPlane++, {}, {}, {}};
+      Joint j{&p, nextPlane++, Eigen::Vector3d::Zero(), std::numeric_limits<double>::infinity(), {}, {}, {}};
+      if (!p.polygon.empty()) {
+        for (const auto& c : p.polygon) j.centre += c;
+        j.centre /= double(p.polygon.size());
+        j.reach = 0;
+        for (const auto& c : p.polygon) j.reach = std::max(j.reach, (c - j.centre).norm());
+      }
       for (std::size_t k = 0; k < p.polygon.size(); ++k) {
         const Eigen::Vector3d edge = p.polygon[(k + 1) % p.polygon.size()] - p.polygon[k];
         const Eigen::Vector3d m = edge.cross(p.normal).normalized();  // outward: the polygon is counter-clockwise
@@ -344,7 +354,9 @@ RockMass generateRockMass(const RockMassSpec& spec) {
           first = std::size_t(std::upper_bound(offsets.begin(), offsets.end(), lo) - offsets.begin());
           last = std::size_t(std::lower_bound(offsets.begin(), offsets.end(), hi) - offsets.begin());
         }
+        const auto [blockCentre, blockRadius] = blocks[b].boundingSphere();
         for (std::size_t k = first; k < last; ++k) {
+          if ((joints[k].centre - blockCentre).norm() > joints[k].reach + blockRadius + local.tolerance) continue;
           next.clear();
           for (const ConvexCell& piece : pieces) cutByJoint(piece, joints[k], local, next);
           pieces.swap(next);
