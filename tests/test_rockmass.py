@@ -53,7 +53,6 @@ def test_oblique_sets_volumes_sum_to_the_region_and_blocks_match_point_sampling(
     for c in cell(samples):
         hits[c] = hits.get(c, 0) + 1
     assert set(hits) <= set(block_cells)
-    index = {c: i for i, c in enumerate(block_cells)}
     expected = mass.volumes / BOX_VOLUME * len(samples)
     big = expected > 50  # missed with probability below e^-50
     found = np.array([hits.get(c, 0) for c in block_cells])
@@ -61,7 +60,6 @@ def test_oblique_sets_volumes_sum_to_the_region_and_blocks_match_point_sampling(
     # counts agree with the volumes within 5 standard deviations
     assert np.all(np.abs(found[big] - expected[big]) < 5 * np.sqrt(expected[big]) + 1)
     print(f"sampling: {len(hits)} cells hit of {len(mass)} blocks ({int(big.sum())} large enough to be sure)")
-    assert index  # used
 
 
 def test_no_two_blocks_overlap_and_every_face_is_a_set_or_region_plane():
@@ -94,7 +92,7 @@ def test_same_seed_gives_the_same_blocks_bitwise_and_another_seed_others():
             rm.JointSet(dip=80, dip_direction=10, spacing=0.6, spacing_law="log_normal", spacing_deviation=0.2),
             rm.JointSet(dip=10, dip_direction=250, spacing=0.8, radius=0.6)]
 
-    def corners(seed, threads_hint=None):
+    def corners(seed):
         mass = rm.RockMass(rm.Region.box(BOX_LO, BOX_HI), sets, seed=seed)
         return [np.asarray(mass.blocks.corners(i)) for i in range(len(mass))], mass
 

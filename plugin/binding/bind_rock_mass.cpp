@@ -16,6 +16,16 @@ namespace rockscour::binding {
 
 using namespace rockscour::dem;
 
+namespace {
+// One value per face of block i: what `of` reads from the face.
+template <class Of>
+auto perFace(const RockMass& r, std::size_t i, Of of) {
+  std::vector<decltype(of(r.blocks.at(i).faces.front()))> out;
+  for (const CellFace& f : r.blocks.at(i).faces) out.push_back(of(f));
+  return out;
+}
+}  // namespace
+
 void bindRockMass(py::module_& m) {
   py::enum_<SpacingLaw>(m, "SpacingLaw", "How a joint set's spacings are drawn.")
       .value("fixed", SpacingLaw::Fixed)
@@ -84,38 +94,16 @@ void bindRockMass(py::module_& m) {
       .def_readonly("rejected_cuts", &RockMass::rejectedCuts)
       .def_readonly("planes", &RockMass::planes)
       .def("corners", [](const RockMass& r, std::size_t i) { return toArray(r.blocks.at(i).corners); })
-      .def("loops",
-           [](const RockMass& r, std::size_t i) {
-             std::vector<std::vector<int>> loops;
-             for (const CellFace& f : r.blocks.at(i).faces) loops.push_back(f.loop);
-             return loops;
-           },
+      .def("loops", [](const RockMass& r, std::size_t i) { return perFace(r, i, [](const CellFace& f) { return f.loop; }); },
            "Corner indices of each face, counter-clockwise seen from outside.")
       .def("normals",
            [](const RockMass& r, std::size_t i) {
-             std::vector<Eigen::Vector3d> n;
-             for (const CellFace& f : r.blocks.at(i).faces) n.push_back(f.normal);
-             return toArray(n);
+             return toArray(perFace(r, i, [](const CellFace& f) { return Eigen::Vector3d(f.normal); }));
            })
-      .def("offsets",
-           [](const RockMass& r, std::size_t i) {
-             std::vector<double> d;
-             for (const CellFace& f : r.blocks.at(i).faces) d.push_back(f.offset);
-             return d;
-           })
-      .def("face_kinds",
-           [](const RockMass& r, std::size_t i) {
-             std::vector<int> k;
-             for (const CellFace& f : r.blocks.at(i).faces) k.push_back(f.tag.kind);
-             return k;
-           },
+      .def("offsets", [](const RockMass& r, std::size_t i) { return perFace(r, i, [](const CellFace& f) { return f.offset; }); })
+      .def("face_kinds", [](const RockMass& r, std::size_t i) { return perFace(r, i, [](const CellFace& f) { return f.tag.kind; }); },
            "Per face: the joint set index, -1 for the region's boundary, -2 for a fictitious face.")
-      .def("face_planes",
-           [](const RockMass& r, std::size_t i) {
-             std::vector<int> k;
-             for (const CellFace& f : r.blocks.at(i).faces) k.push_back(f.tag.plane);
-             return k;
-           },
+      .def("face_planes", [](const RockMass& r, std::size_t i) { return perFace(r, i, [](const CellFace& f) { return f.tag.plane; }); },
            "Per face: the id of the plane that made it (-1 for the region's outer faces).")
       .def("volumes",
            [](const RockMass& r) {

@@ -7,11 +7,22 @@ import xml.sax.saxutils
 import numpy as np
 
 
+def _add_cell_arrays(data, fields, count, what):
+    """Per-cell arrays (name -> count values, or (count, 3)) on a VTK data set."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    for name, values in fields.items():
+        values = np.ascontiguousarray(values, dtype=float)
+        if len(values) != count:
+            raise ValueError(f"field {name!r} has {len(values)} values for {count} {what}")
+        a = numpy_to_vtk(values, deep=True)
+        a.SetName(name)
+        data.GetCellData().AddArray(a)
+
+
 def write_polyhedra(path, corners, faces, cell_fields=None):
     """Write blocks as polyhedron cells: ``corners[i]`` (k_i, 3) [m] and
     ``faces[i]`` (corner loops, counter-clockwise seen from outside) of block
     i; ``cell_fields``: name -> per-block values, (n,) or (n, 3)."""
-    from vtkmodules.util.numpy_support import numpy_to_vtk
     from vtkmodules.vtkCommonCore import vtkIdList, vtkPoints
     from vtkmodules.vtkCommonDataModel import VTK_POLYHEDRON, vtkUnstructuredGrid
     from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
@@ -31,13 +42,7 @@ def write_polyhedra(path, corners, faces, cell_fields=None):
         grid.InsertNextCell(VTK_POLYHEDRON, ids)
         base += len(c)
     grid.SetPoints(points)
-    for name, values in (cell_fields or {}).items():
-        values = np.ascontiguousarray(values, dtype=float)
-        if len(values) != len(corners):
-            raise ValueError(f"cell field {name!r} has {len(values)} values for {len(corners)} blocks")
-        a = numpy_to_vtk(values, deep=True)
-        a.SetName(name)
-        grid.GetCellData().AddArray(a)
+    _add_cell_arrays(grid, cell_fields or {}, len(corners), "blocks")
     w = vtkXMLUnstructuredGridWriter()
     w.SetFileName(str(path))
     w.SetInputData(grid)
@@ -48,7 +53,6 @@ def write_polyhedra(path, corners, faces, cell_fields=None):
 def write_faces(path, corners, faces, face_fields):
     """Write the blocks' faces as polygons (.vtp), with per-face data
     ``face_fields``: name -> one value per face, blocks in order."""
-    from vtkmodules.util.numpy_support import numpy_to_vtk
     from vtkmodules.vtkCommonCore import vtkPoints
     from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
     from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
@@ -65,13 +69,7 @@ def write_faces(path, corners, faces, face_fields):
         base += len(c)
     surface.SetPoints(points)
     surface.SetPolys(polys)
-    for name, values in face_fields.items():
-        values = np.ascontiguousarray(values, dtype=float)
-        if len(values) != count:
-            raise ValueError(f"face field {name!r} has {len(values)} values for {count} faces")
-        a = numpy_to_vtk(values, deep=True)
-        a.SetName(name)
-        surface.GetCellData().AddArray(a)
+    _add_cell_arrays(surface, face_fields, count, "faces")
     w = vtkXMLPolyDataWriter()
     w.SetFileName(str(path))
     w.SetInputData(surface)
