@@ -148,7 +148,7 @@ def removable_blocks(mass, fixed, walls=(), tolerance=1e-9):
     return moving, {i: set(n) for i, n in faces_to.items()}
 
 
-fixed_mask = mass._fixed_mask(fixed)
+fixed_mask = mass.fixed_mask(fixed)
 removable, neighbours = removable_blocks(mass, fixed_mask, walls=[(0, 1, 0), (0, -1, 0)])
 print(f"{len(removable)} of {int((~fixed_mask).sum())} free blocks are removable by translation under gravity "
       f"(block theory)")

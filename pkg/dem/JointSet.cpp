@@ -74,6 +74,18 @@ void dipOf(const Eigen::Vector3d& normal, double& dip, double& dipDirection) {
   if (dipDirection < 0) dipDirection += 2 * kPi;
 }
 
+std::vector<Eigen::Vector3d> discPolygon(const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double radius,
+                                         int sides) {
+  Eigen::Vector3d e1, e2;
+  planeBasis(n, e1, e2);
+  std::vector<Eigen::Vector3d> corners;
+  for (int k = 0; k < sides; ++k) {
+    const double angle = 2 * kPi * k / sides;
+    corners.push_back(centre + radius * (std::cos(angle) * e1 + std::sin(angle) * e2));
+  }
+  return corners;
+}
+
 void JointSetSpec::validate(const std::string& where) const {
   const double len = normal.norm();
   if (!(std::isfinite(len) && len > 0)) refuse(where, "orientation gives no finite normal");
@@ -145,13 +157,8 @@ std::vector<JointPlane> jointPlanes(const JointSetSpec& set, int setIndex, doubl
       for (int j = -cells; j <= cells; ++j) {
         const double a = i * pitch + shift1 - 0.5 * pitch, b = j * pitch + shift2 - 0.5 * pitch;
         if (a * a + b * b > reach * reach) continue;
-        JointPlane disc{normal, plane.offset, setIndex, {}};
-        const Eigen::Vector3d c = foot + a * e1 + b * e2;
-        for (int k = 0; k < set.discSides; ++k) {
-          const double angle = 2 * kPi * k / set.discSides;
-          disc.polygon.push_back(c + set.radius * (std::cos(angle) * e1 + std::sin(angle) * e2));
-        }
-        planes.push_back(std::move(disc));
+        planes.push_back({normal, plane.offset, setIndex, discPolygon(foot + a * e1 + b * e2, normal, set.radius,
+                                                                      set.discSides)});
       }
   }
   return planes;

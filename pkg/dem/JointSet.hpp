@@ -26,6 +26,10 @@ namespace rockscour::dem {
 Eigen::Vector3d normalFromDip(double dip, double dipDirection);
 // Dip and dip direction [rad] of a plane of normal n (either sign).
 void dipOf(const Eigen::Vector3d& n, double& dip, double& dipDirection);
+// Regular polygon of `sides` corners at `radius` [m] about `centre`, in the
+// plane of unit normal n, counter-clockwise about n: a disc joint.
+std::vector<Eigen::Vector3d> discPolygon(const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double radius,
+                                         int sides);
 
 enum class SpacingLaw { Fixed, Exponential, LogNormal };
 

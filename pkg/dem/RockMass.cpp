@@ -230,10 +230,8 @@ std::vector<std::vector<JointPlane>> allJointPlanes(const RockMassSpec& spec, co
     planes[j.set].push_back(std::move(unit));
   }
   for (std::size_t k = 0; k < spec.sets.size(); ++k) {
-    const JointSetSpec& s = spec.sets[k];
-    const std::string where = "joint set " + std::to_string(k) + (s.name.empty() ? "" : " ('" + s.name + "')");
-    s.validate(where);
-    if (!planes[k].empty()) continue;  // given joint by joint
+    const JointSetSpec& s = spec.sets[k];  // validated by generateRockMass
+    if (!planes[k].empty()) continue;      // given joint by joint
     const Eigen::Vector3d n = s.normal.normalized();
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const ConvexCell& c : region.pieces) {
@@ -258,9 +256,9 @@ double inscribedRadius(const ConvexCell& cell) {
   return -solveOverlapDedicated(p.span(), p.span()).clearance;
 }
 
-double estimateBlockCount(const RockMassSpec& spec) {
-  int ids = 0;
-  const Region region = buildRegion(spec, ids);
+namespace {
+
+double estimateOver(const RockMassSpec& spec, const Region& region) {
   double total = 0;
   for (const ConvexCell& piece : region.pieces) {
     double product = 1;
@@ -284,6 +282,13 @@ double estimateBlockCount(const RockMassSpec& spec) {
   return total;
 }
 
+}  // namespace
+
+double estimateBlockCount(const RockMassSpec& spec) {
+  int ids = 0;
+  return estimateOver(spec, buildRegion(spec, ids));
+}
+
 RockMass generateRockMass(const RockMassSpec& spec) {
   if (!(spec.minRadius >= 0 && std::isfinite(spec.minRadius)))
     refuse("min_radius = " + number(spec.minRadius) + " m must be finite and >= 0");
@@ -292,13 +297,12 @@ RockMass generateRockMass(const RockMassSpec& spec) {
   if (!(spec.maxBlocks >= 1)) refuse("max_blocks = " + number(spec.maxBlocks) + " must be >= 1");
   for (std::size_t k = 0; k < spec.sets.size(); ++k)
     spec.sets[k].validate("joint set " + std::to_string(k) + (spec.sets[k].name.empty() ? "" : " ('" + spec.sets[k].name + "')"));
-  const double estimate = estimateBlockCount(spec);
+  int nextPlane = 0;
+  Region region = buildRegion(spec, nextPlane);
+  const double estimate = estimateOver(spec, region);
   if (estimate > spec.maxBlocks)
     refuse("the joint spacings would make about " + number(estimate) + " blocks, more than max_blocks = " +
            number(spec.maxBlocks) + ": widen the spacings, shrink the region or raise max_blocks");
-
-  int nextPlane = 0;
-  Region region = buildRegion(spec, nextPlane);
   const std::vector<std::vector<JointPlane>> planes = allJointPlanes(spec, region);
   RockMass mass;
   Cutter cutter;

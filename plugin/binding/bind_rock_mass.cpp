@@ -67,6 +67,21 @@ void bindRockMass(py::module_& m) {
       .def_readonly("offset", &JointPlane::offset)
       .def_property_readonly("polygon", [](const JointPlane& p) { return toArray(p.polygon); });
 
+  m.def("normal_from_dip", &normalFromDip, py::arg("dip"), py::arg("dip_direction"),
+        "Upward unit normal of a plane of dip and dip direction [rad] (x east, y north, z up).");
+  m.def("dip_of",
+        [](const Eigen::Vector3d& n) {
+          double dip = 0, direction = 0;
+          dipOf(n, dip, direction);
+          return std::make_pair(dip, direction);
+        },
+        py::arg("normal"), "(dip, dip direction) [rad] of a plane of this normal (either sign).");
+  m.def("disc_polygon",
+        [](const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double radius, int sides) {
+          return toArray(discPolygon(centre, n.normalized(), radius, sides));
+        },
+        py::arg("centre"), py::arg("normal"), py::arg("radius"), py::arg("sides"),
+        "Regular polygon (sides, 3) of a disc joint, counter-clockwise about the normal.");
   m.def("joint_planes",
         [](const JointSetSpec& s, double lo, double hi, const Eigen::Vector3d& centre, double radius,
            std::uint64_t seed) { return jointPlanes(s, 0, lo, hi, centre, radius, seed); },

@@ -67,16 +67,13 @@ def normal_from_orientation(dip=None, dip_direction=None, strike=None, normal=No
         a = math.radians((_angle(strike, f"{where}: strike", 0, 360) + 90.0) % 360.0)
     else:
         a = math.radians(_angle(dip_direction, f"{where}: dip_direction", 0, 360))
-    return np.array([math.sin(d) * math.sin(a), math.sin(d) * math.cos(a), math.cos(d)])
+    return np.asarray(_core.normal_from_dip(d, a))
 
 
 def orientation_of(normal):
     """(dip, dip_direction) in degrees of a plane of this normal (either sign)."""
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    if n[2] < 0:
-        n = -n
-    return math.degrees(math.acos(min(1.0, n[2]))), math.degrees(math.atan2(n[0], n[1])) % 360.0
+    dip, direction = _core.dip_of(np.asarray(normal, dtype=float))
+    return math.degrees(dip), math.degrees(direction)
 
 
 class Region:
@@ -160,12 +157,9 @@ class Joint:
         if radius is not None:
             if not (math.isfinite(radius) and radius > 0):
                 raise ValueError(f"joint: radius = {radius!r} m must be finite and > 0")
-            helper = np.array([0.0, 0.0, 1.0]) if abs(self.normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-            e1 = np.cross(self.normal, helper)
-            e1 /= np.linalg.norm(e1)
-            e2 = np.cross(self.normal, e1)
-            t = 2 * np.pi * np.arange(int(sides)) / int(sides)
-            self.polygon = self.point + radius * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+            if not 3 <= int(sides) <= 32:
+                raise ValueError(f"joint: sides = {sides!r} must be in [3, 32]")
+            self.polygon = np.asarray(_core.disc_polygon(self.point, self.normal, float(radius), int(sides)))
         elif polygon is not None:
             p = np.asarray(polygon, dtype=float)
             if p.ndim != 2 or p.shape[1] != 3 or len(p) < 3 or not np.all(np.isfinite(p)):
@@ -308,7 +302,9 @@ class RockMass:
         """Per face of block i: the id of the plane that made it (-1: region boundary)."""
         return list(self.blocks.face_planes(i))
 
-    def _fixed_mask(self, fixed):
+    def fixed_mask(self, fixed):
+        """Which blocks ``fixed`` selects (None, a callable of the centroid, or a
+        plane (point, normal): centroids on the normal's negative side)."""
         c = self.centroids
         if fixed is None:
             return np.zeros(len(c), dtype=bool)
@@ -329,7 +325,7 @@ class RockMass:
         strengths; ``fixed``: None, a callable of the centroid, or a plane
         (point, normal) below which (centroid on the normal's negative side)
         blocks are fixed. Returns the block indices."""
-        mask = self._fixed_mask(fixed)
+        mask = self.fixed_mask(fixed)
         sets, intact = self.joint_strengths()
         system.set_joint_strengths(sets, intact)
         out = []

@@ -138,7 +138,7 @@ def rockMass(mass, material=-1, fixed=None, color=None, wire=False, mask=1):
         raise TypeError(f"mass must be a rockscour.rockmass.RockMass, not {type(mass).__name__}")
     mat = _blockMat(material)
     table = RockMassFaces(mass)
-    mask_fixed = mass._fixed_mask(fixed)
+    mask_fixed = mass.fixed_mask(fixed)
     bodies = []
     for i in range(len(mass)):
         shape = mass.block(i)
