@@ -68,8 +68,12 @@ def hiemenz_run(sol, cells_per_length, nu=0.04):
     stagnation = [xc[j] - shear[j] * (xc[j + 1] - xc[j]) / (shear[j + 1] - shear[j]) for j in crossing]
     columns = (np.abs(xc) >= half / 4) & (np.abs(xc) <= half / 2)
     ratio = np.mean(u[:, columns] / (a * xc[columns]), axis=1)  # u / (a x): f'(eta)
+    # f' is nearly flat at delta99 (f'' ~ 0.03): a cubic spline through the cell
+    # values locates 0.99, where a straight line between cells would be off by ~1 %.
+    from scipy.interpolate import CubicSpline
+    from scipy.optimize import brentq
     j = int(np.argmax(ratio >= 0.99))
-    delta99 = yc[j - 1] + (0.99 - ratio[j - 1]) * (yc[j] - yc[j - 1]) / (ratio[j] - ratio[j - 1])
+    delta99 = brentq(lambda y: CubicSpline(yc, ratio)(y) - 0.99, yc[j - 1], yc[j])
     displacement = np.sum(1 - ratio)  # integral of (1 - f') dy, midpoint rule over the cells
     return {"shear_error": k / (a * math.sqrt(a / nu) * F2_AT_WALL) - 1, "stagnation": stagnation,
             "delta99": delta99 / n, "displacement": displacement / n,
@@ -95,12 +99,52 @@ def test_hiemenz_stagnation_point_flow_against_the_exact_solution(hiemenz):
     assert e8 < e4
     for r in results.values():
         assert len(r["stagnation"]) == 1 and abs(r["stagnation"][0]) < 1.0
-    # delta99 sits where f' is nearly flat (f'' ~ 0.02): a 0.5 % error in the
-    # outer velocity moves it by 10 %. It converges, but misses the issue's
-    # 3 % at these resolutions (docs/validation.md gives the numbers).
-    d4, d8 = (abs(results[n]["delta99"] / eta99 - 1) for n in (4, 8))
-    assert d8 < d4
-    assert abs(results[8]["displacement"] / displacement_exact - 1) < 0.05
+    # delta99 sits where f' is nearly flat (f'' ~ 0.03): a 0.1 % error in the
+    # outer velocity moves it by 3 %. Before the inlet took its profile at each
+    # link's wall point it was 16 % and 10 % off (u/(a x) overshot by 1.2 %).
+    for n in (4, 8):
+        assert abs(results[n]["delta99"] / eta99 - 1) < 0.03  # the issue's target
+        assert abs(results[n]["overshoot"]) < 0.003
+    d4, d8 = (abs(results[n]["displacement"] / displacement_exact - 1) for n in (4, 8))
+    print(f"displacement thickness errors {d4:+.4f}, {d8:+.4f}: observed order {math.log2(d4 / d8):.2f}")
+    assert d8 < 0.01 and d8 < d4
+
+
+def potential_stagnation_error(n, nu=0.04):
+    """u = a x, v = -a y (an exact Navier-Stokes solution) imposed on all four
+    faces of a 6n x 4n box; largest error of the interior rows' mean u/(a x)
+    over |x| in [half/4, half/2], after three viscous times."""
+    a = nu / n ** 2
+    half, height = 3 * n, 4 * n
+
+    def inlet(x_face=None, y_face=None):
+        def profile(s, _):
+            x, y = (np.full_like(s, x_face), s) if x_face is not None else (s, np.full_like(s, y_face))
+            return np.stack([a * x, -a * y, 0 * s], axis=-1)
+        return Inlet((1.0, 1.0, 1.0), profile=profile)
+
+    fluid = Fluid((2 * half, height, 1), 1.0, nu=nu, dt=1.0, origin=(-half, 0, 0),
+                  boundaries={"y-": inlet(y_face=0), "y+": inlet(y_face=height), "x-": inlet(x_face=-half),
+                              "x+": inlet(x_face=half)})
+    xc, yc, _ = fluid.cell_centres()
+    X, Y = np.meshgrid(xc, yc)
+    velocity = np.zeros((3, 1, height, 2 * half))
+    velocity[0, 0], velocity[1, 0] = a * X, -a * Y
+    fluid.initialise(velocity=velocity)
+    fluid.run(int(3 * height ** 2 / nu))
+    u = fluid.velocity()[0, 0]
+    columns = (np.abs(xc) >= half / 4) & (np.abs(xc) <= half / 2)
+    return np.abs(np.mean(u[:, columns] / (a * xc[columns]), axis=1) - 1).max()
+
+
+def test_inlets_on_every_face_hold_the_potential_stagnation_flow_to_second_order():
+    """Each link takes the inlet profile where it meets the half-way wall:
+    taking the face cell's own value instead made the mass flux through a face
+    first order wherever the profile varies along it (2.1 % and 1.1 % here)."""
+    e4, e8 = potential_stagnation_error(4), potential_stagnation_error(8)
+    order = math.log2(e4 / e8)
+    print(f"potential stagnation flow: u/(a x) off by {e4:.2e} (4 cells per length), {e8:.2e} (8): order {order:.2f}")
+    assert e8 < 1e-3 and order > 1.7
 
 
 # -- channel: inflow, outflow, mass balance ---------------------------------------------
@@ -278,6 +322,34 @@ def test_probe_interpolates_trilinearly_and_statistics_match_the_samples(tmp_pat
     assert np.allclose(mean_u[:, 0], stats.mean_velocity()[0].ravel(), rtol=1e-5, atol=1e-9)
     assert pvd.endswith("stats.pvd")
 
+
+def test_statistics_taken_in_the_fluid_kernel_equal_those_of_their_own_kernel():
+    """The fused statistics (the fluid kernel adds each cell's moments as it
+    steps) against the separate kernel that re-reads the stored populations,
+    on a scene with every path of the kernel: walls, a profiled patch inlet, an
+    outflow, solid cells, forcing, WALE, packs that overlap at a line's end
+    (nx = 21), and the Mach warning's step, which redoes its lines cell by
+    cell (each cell must still be counted once)."""
+    from rockscour import MachWarning
+    for every, steps in ((1, 150), (7, 154)):
+        fluid = Fluid((21, 12, 10), 1.0, nu=0.02, dt=1.0, rho=1.0, les=True, gravity=(3e-4, 0, 0), max_mach=0.06,
+                      boundaries={"z-": Inlet((0, 0, 0.02), Rectangle((4.0, 2.0), (16.0, 10.0)), profile="parabolic"),
+                                  "z+": "outflow", "y-": "no_slip", "y+": "no_slip"})
+        solid = np.zeros((10, 12, 21), bool)
+        solid[4:6, 3:7, 8:12] = True
+        fluid.set_solid(solid)
+        fused, separate = fluid.statistics(every=every), fluid.statistics(every=every, fused=False)
+        assert fused.core.fused and not separate.core.fused
+        with pytest.warns(MachWarning):
+            fluid.run(steps)
+        assert fused.samples == separate.samples == steps // every
+        assert fused.core.first_step == separate.core.first_step and fused.core.last_step == separate.core.last_step
+        scale = np.abs(separate.core.mean()).max(axis=1, keepdims=True)
+        mean_error = np.abs(fused.core.mean() - separate.core.mean()).max(axis=1, keepdims=True) / scale
+        rms_error = np.abs(fused.core.rms() - separate.core.rms()).max() / np.abs(separate.core.rms()).max()
+        print(f"fused against separate statistics, every {every}: relative mean differences (p, u) "
+              f"{mean_error.ravel()}, rms {rms_error:.2e}")
+        assert mean_error.max() < 1e-12 and rms_error < 1e-9
 
 def test_face_pressure_of_a_block_in_hydrostatic_water(tmp_path):
     """Water at rest with gravity (superposed hydrostatics: p = rho g.(x - origin)

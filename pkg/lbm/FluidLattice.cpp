@@ -349,12 +349,23 @@ void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Re
 void FluidLattice::step(long long n) {
   for (long long i = 0; i < n; ++i) {
     inflow_.prepareStep(steps_, settings_.box);
+    // The first fused statistics due at this step are taken by the fluid kernel itself.
+    const FluidSampler* fused = nullptr;
+    for (const auto& s : samplers_) {
+      auto* stats = dynamic_cast<FluidStatistics*>(s.get());
+      if (stats && stats->fused() && (steps_ + 1) % s->every() == 0) {
+        fusedStatistics_ = stats->beginSample(steps_ + 1);
+        fused = s.get();
+        break;
+      }
+    }
     if (settings_.collision == CollisionModel::MRT) launchSelected<MrtSuga<Real>>();
     else launchSelected<BgkCollision<Real>>();
+    fusedStatistics_.active = false;
     ++steps_;
     checkAlarms();
     for (const auto& s : samplers_)
-      if (steps_ % s->every() == 0) s->sample(*this);
+      if (s.get() != fused && steps_ % s->every() == 0) s->sample(*this);
   }
 }
 

@@ -211,6 +211,7 @@ class FluidLattice {
   bool solidsSuspended_ = false;
   InflowDrivers inflow_;
   std::vector<std::shared_ptr<FluidSampler>> samplers_;
+  RunningStatistics fusedStatistics_;  // active only while a step's kernel takes a sample
   KernelVariant variant_;
   bool variantForced_ = false;
   long long steps_ = 0;

@@ -74,18 +74,22 @@ void FluidProbe::clear() {
   steps_.clear();
 }
 
-FluidStatistics::FluidStatistics(const FluidLattice& fluid, long long every)
-    : FluidSampler(fluid, every), cells_(fluid.shape().cells()) {
-  mean_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>("statistics_mean", 4, cells_);
-  squares_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>("statistics_squares", 4, cells_);
+FluidStatistics::FluidStatistics(const FluidLattice& fluid, long long every, bool fused)
+    : FluidSampler(fluid, every), cells_(fluid.shape().cells()), fused_(fused) {
+  mean_ = StatisticsView("statistics_mean", 4, cells_);
+  squares_ = StatisticsView("statistics_squares", 4, cells_);
+}
+
+RunningStatistics FluidStatistics::beginSample(long long step) {
+  ++samples_;
+  if (firstStep_ < 0) firstStep_ = step;
+  lastStep_ = step;
+  return RunningStatistics{mean_, squares_, 1.0 / double(samples_), true};
 }
 
 void FluidStatistics::sample(const FluidLattice& fluid) {
   requireGrid(fluid);
-  ++samples_;
-  if (firstStep_ < 0) firstStep_ = fluid.stepCount();
-  lastStep_ = fluid.stepCount();
-  StatisticsUpdate k{fluid.populationView(), fluid.cellKindView(), mean_, squares_, double(samples_), {}};
+  StatisticsUpdate k{fluid.populationView(), fluid.cellKindView(), beginSample(fluid.stepCount()), {}};
   lowerGravity(fluid, k.gravity);
   Kokkos::parallel_for("lbm_statistics", Range(0, cells_), k);
 }

@@ -4,7 +4,9 @@
 //   FluidProbe       density and velocity at fixed points (a point list, a
 //                    line or a plane), trilinear, kept as a time series;
 //   FluidStatistics  running mean and rms of pressure and velocity per cell
-//                    from the samples since it started (or was reset).
+//                    from the samples since it started (or was reset); by
+//                    default the fluid kernel takes them on the steps due
+//                    (fused), else a kernel of their own after the step.
 // Both run on the device and copy back only what they keep. Lattice units;
 // the Python layer converts to SI.
 #include <memory>
@@ -54,8 +56,12 @@ class FluidProbe : public FluidSampler {
 
 class FluidStatistics : public FluidSampler {
  public:
-  FluidStatistics(const FluidLattice& fluid, long long every);
+  FluidStatistics(const FluidLattice& fluid, long long every, bool fused = true);
+  // A sample of the stored state now, by the separate kernel.
   void sample(const FluidLattice& fluid) override;
+  bool fused() const { return fused_; }
+  // Counts a sample of step `step` and gives the accumulators its kernel adds to.
+  RunningStatistics beginSample(long long step);
   long long samples() const { return samples_; }
   long long firstStep() const { return firstStep_; }
   long long lastStep() const { return lastStep_; }
@@ -66,7 +72,8 @@ class FluidStatistics : public FluidSampler {
 
  private:
   long long cells_, samples_ = 0, firstStep_ = -1, lastStep_ = -1;
-  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> mean_, squares_;
+  bool fused_;
+  StatisticsView mean_, squares_;
 };
 
 // Mass [lattice] the next streaming carries across the plane between layers

@@ -10,6 +10,7 @@
 #include "pkg/lbm/CellMoments.hpp"
 #include "pkg/lbm/D3Q27.hpp"
 #include "pkg/lbm/LatticeViews.hpp"
+#include "pkg/lbm/RunningStatistics.hpp"
 
 namespace rockscour::lbm {
 
@@ -69,27 +70,20 @@ struct ProbeKernel {
   }
 };
 
-// One more sample of (pressure, ux, uy, uz) [lattice, p = (rho - 1)/3] in
-// every cell: Welford's running mean and sum of squared deviations.
+// One more sample of every cell's pressure and velocity from the stored
+// populations (RunningStatistics; solid cells sample zeros).
 struct StatisticsUpdate {
   ConstPopulationView f;
   Kokkos::View<const std::uint8_t*, MemSpace> kinds;  // may be empty
-  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> mean, squares;  // (4, cells)
-  double count;  // samples including this one
+  RunningStatistics stats;
   double gravity[3];
   KOKKOS_INLINE_FUNCTION void operator()(const long long cell) const {
-    double value[4] = {0, 0, 0, 0};
+    double drho = 0, u[3] = {0, 0, 0};
     if (!(kinds.extent(0) && kinds(cell) == SolidCell)) {
-      double rho;
-      storedMoments(f, cell, gravity, rho, value + 1);
-      value[0] = (rho - 1.0) / 3.0;
+      storedMoments(f, cell, gravity, drho, u);
+      drho -= 1.0;
     }
-    for (int k = 0; k < 4; ++k) {
-      const double old = mean(k, cell);
-      const double updated = old + (value[k] - old) / count;
-      squares(k, cell) += (value[k] - old) * (value[k] - updated);
-      mean(k, cell) = updated;
-    }
+    stats.addMoments(cell, drho, u);
   }
 };
 

@@ -48,6 +48,7 @@ void FluidLattice::configureFluidKernel(Kernel& k) const {
   // otherwise redo every fast line).
   k.speed2Warn = machWarned_ ? k.limits.speed2Max : Real(settings_.maxMach * settings_.maxMach / 3.0);
   k.firstFast = firstFast_;
+  k.stats = fusedStatistics_;
   if (Kernel::hasLES) {
     k.les.velocityOld = velocityOld_;
     k.les.velocityNew = velocityNew_;

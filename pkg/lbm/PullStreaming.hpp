@@ -76,17 +76,50 @@ struct PullStreaming {
     return box.face[face].type;
   }
 
-  // Wall or inflow velocity of `face` at the boundary cell `here` [lattice]:
-  // the patch's inside it, the face rule's own elsewhere.
-  KOKKOS_INLINE_FUNCTION void inflowAt(int face, const int here[3], Real u[3]) const {
+  // Wall or inflow velocity of `face` where population q, arriving at
+  // boundary cell `here` from it, was reflected at the half-way wall
+  // [lattice]: the patch's inside it, the face rule's own elsewhere. A
+  // diagonal link meets the wall at here - c_q/2 along the face, so the profile is averaged over the face
+  // cells it passes between (as Ladd evaluates a moving body's velocity at
+  // the link's midpoint): sampling the cell's own value there would make the
+  // mass flux first order wherever the profile varies along the face. Only
+  // patch cells are averaged (a patch's edge keeps its cell's value); the
+  // fluctuation is the cell's own.
+  KOKKOS_INLINE_FUNCTION void inflowAt(int face, int q, const int here[3], Real u[3]) const {
     const InflowPatch<Real>& p = box.patch[face];
     const long long fc = p.present() ? faceCellIndex(face, here, shape.nx, shape.ny) : 0;
     if (!p.present() || !p.inside(fc)) {
       for (int a = 0; a < 3; ++a) u[a] = box.face[face].velocity[a];
       return;
     }
+    // The tangential steps the link makes, where the face cell it reaches is in the patch.
+    const int axis = face / 2, t0 = axis == 0 ? 1 : 0, t1 = axis == 2 ? 1 : 2;
+    int step[2] = {-d3q27::c(q, t0), -d3q27::c(q, t1)};
+    const int tangent[2] = {t0, t1};
+    for (int k = 0; k < 2; ++k) {
+      if (!step[k]) continue;
+      int there[3] = {here[0], here[1], here[2]};
+      there[tangent[k]] += step[k];
+      if (there[tangent[k]] < 0 || there[tangent[k]] >= shape.extent(tangent[k]) ||
+          !p.inside(faceCellIndex(face, there, shape.nx, shape.ny)))
+        step[k] = 0;
+    }
+    // Summed in pairs, so that a uniform profile keeps its value bit for bit.
+    Real pair[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    int count = 0;
+    for (int k0 = 0; k0 <= (step[0] ? 1 : 0); ++k0)
+      for (int k1 = 0; k1 <= (step[1] ? 1 : 0); ++k1) {
+        int there[3] = {here[0], here[1], here[2]};
+        there[t0] += k0 * step[0];
+        there[t1] += k1 * step[1];
+        const long long c = faceCellIndex(face, there, shape.nx, shape.ny);
+        if (!p.inside(c)) continue;  // a diagonal neighbour past a curved patch edge
+        for (int a = 0; a < 3; ++a) pair[k0][a] += p.velocity(c, a);
+        ++count;
+      }
     const bool fluctuates = p.fluctuation.extent(0) > 0;
-    for (int a = 0; a < 3; ++a) u[a] = p.amplitude * (p.velocity(fc, a) + (fluctuates ? p.fluctuation(fc, a) : Real(0)));
+    for (int a = 0; a < 3; ++a)
+      u[a] = p.amplitude * ((pair[0][a] + pair[1][a]) / Real(count) + (fluctuates ? p.fluctuation(fc, a) : Real(0)));
   }
 
   KOKKOS_FUNCTION void gatherNearBoundary(int x, int y, int z, long long cell,
@@ -134,7 +167,7 @@ struct PullStreaming {
             haveOwnMoments = true;
           }
           Real uw[3];
-          inflowAt(rule, here, uw);
+          inflowAt(rule, q, here, uw);
           const Real cu = d3q27::cx(q) * uw[0] + d3q27::cy(q) * uw[1] + d3q27::cz(q) * uw[2];
           f[q] = src(qbar, cell) + Real(6) * w * rho * cu;
           break;

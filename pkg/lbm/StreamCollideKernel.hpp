@@ -7,12 +7,15 @@
 //   Walls   - any non-periodic face or solid cell,
 //   Solids  - a hook that blends moving solids into the cells just stored
 //             (PartialSaturation.hpp); NoSolids compiles it away.
+// On a step that samples running statistics (stats.active, a run-time switch:
+// one step in `every`), each fluid cell adds its moments to them.
 #include "pkg/common/Math.hpp"
 #include "pkg/common/Pack.hpp"
 #include "pkg/common/Prefetch.hpp"
 #include "pkg/lbm/Equilibrium.hpp"
 #include "pkg/lbm/GuoForcing.hpp"
 #include "pkg/lbm/PullStreaming.hpp"
+#include "pkg/lbm/RunningStatistics.hpp"
 #include "pkg/lbm/WaleModel.hpp"
 
 namespace rockscour::lbm {
@@ -65,6 +68,7 @@ struct StreamCollideKernel {
   // the line takes the vectorised periodic path. Read only when Walls.
   Kokkos::View<const std::uint8_t*, MemSpace> lineInterior;
   Solids solids;
+  RunningStatistics stats;
 
   KOKKOS_INLINE_FUNCTION void operator()(const long long item) const {
     int x0, x1, y, z;
@@ -77,8 +81,8 @@ struct StreamCollideKernel {
     if (Solids::present) solids.blendRange(*this, y, z, x0, x1);
   }
 
-  // Collision of gathered (zero-centred) populations f into fOut; u and nuT
-  // are the velocity and eddy viscosity. T is Real (one cell) or a Pack (W cells of a
+  // Collision of gathered (zero-centred) populations f into fOut; drho, u and
+  // nuT are rho - 1, the velocity and the eddy viscosity. T is Real (one cell) or a Pack (W cells of a
   // line). Returns the CellAlarm bits of the state met (diverged, faster than the warning).
   // Moments of gathered populations: drho = rho - 1, momentum j = sum c f and
   // the velocity u = j / rho (+ g / 2 with Guo forcing, the half-step force).
@@ -99,8 +103,8 @@ struct StreamCollideKernel {
 
   template <class T>
   KOKKOS_FORCEINLINE_FUNCTION unsigned collide(const T f[d3q27::Q], const T grad[3][3],
-                                           T fOut[d3q27::Q], T u[3], T& nuT) const {
-    T drho, j[3];
+                                           T fOut[d3q27::Q], T& drho, T u[3], T& nuT) const {
+    T j[3];
     moments(f, drho, j, u);
     const T rho = Real(1) + drho;
     const Real* g = pull.gravity;
@@ -151,14 +155,16 @@ struct StreamCollideKernel {
     return alarm;
   }
 
-  // Any cell, any boundary: the general path.
-  KOKKOS_INLINE_FUNCTION void updateCell(int x, int y, int z) const {
+  // Any cell, any boundary: the general path. `sample` is false when a
+  // line is redone cell by cell (its statistics are already taken).
+  KOKKOS_INLINE_FUNCTION void updateCell(int x, int y, int z, bool sample = true) const {
     const long long cell = pull.shape.index(x, y, z);
     if (Walls && pull.kinds(cell) == SolidCell) return;
-    Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
+    Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], drho, u[3], nuT;
     pull.gather(x, y, z, cell, f);
     if (LES) velocityGradient(x, y, z, grad);
-    const unsigned alarm = collide(f, grad, fOut, u, nuT);
+    const unsigned alarm = collide(f, grad, fOut, drho, u, nuT);
+    if (sample && stats.active) stats.addMoments(cell, drho, u);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
     if (LES) storeVelocity(cell, u, nuT);
@@ -213,8 +219,9 @@ struct StreamCollideKernel {
     // at nx - 2: a few cells are computed twice (same inputs, same result)
     // rather than left to the slower cell-by-cell path.
     const int last = nx - 1 - lanes;
+    int sampledEnd = 1;  // statistics are taken once per cell, also where packs overlap
     for (int x = 1; last >= 1;) {
-      Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], u[3], nuT;
+      Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], drho, u[3], nuT;
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
       ROCKSCOUR_UNROLL
@@ -230,9 +237,28 @@ struct StreamCollideKernel {
           grad[a][2] = invZ * (Lanes::load(v + zHi + x) - Lanes::load(v + zLo + x));
         }
       }
-      alarm |= collide(f, grad, fOut, u, nuT);
+      alarm |= collide(f, grad, fOut, drho, u, nuT);
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
+      if (stats.active) {
+        for (int k = 0; k < 4; ++k) {  // 8 more streams than the populations' 54
+          prefetchAhead<true>(&stats.mean(k, here + x));
+          prefetchAhead<true>(&stats.squares(k, here + x));
+        }
+        const int fresh = sampledEnd - x > 0 ? sampledEnd - x : 0;  // lanes not sampled yet start here
+        bool whole = false;  // the pack at once (the statistics are double)
+        if constexpr (std::is_same_v<Real, double>) {
+          if (fresh == 0) {
+            stats.addMoments(here + x, drho, u);
+            whole = true;
+          }
+        }
+        for (int l = whole ? lanes : fresh; l < lanes; ++l) {
+          const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
+          stats.addMoments(here + x + l, Real(drho.v[l]), ul);
+        }
+        sampledEnd = x + lanes;
+      }
       if (LES) {
         for (int a = 0; a < 3; ++a) u[a].store(&les.velocityNew(a, here + x));
         nuT.store(&les.eddyViscosity(here + x));
@@ -248,7 +274,7 @@ struct StreamCollideKernel {
     // Rare path (a blow-up, or the one step that warns): redo the line cell
     // by cell to flag the exact cell.
     if (alarm != CellCalm)
-      for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z);
+      for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z, false);
   }
 
   // Neighbour coordinates lo, hi of coordinate c along axis b and the inverse

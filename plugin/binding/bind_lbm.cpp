@@ -328,8 +328,14 @@ void bindLbm(py::module_& m) {
       .def("clear", &FluidProbe::clear);
   py::class_<FluidStatistics, FluidSampler, std::shared_ptr<FluidStatistics>>(
       m, "FluidStatistics", "Running mean and rms of pressure and velocity per cell (Welford), on the device.")
-      .def(py::init([](const FluidLattice& f, long long every) { return std::make_shared<FluidStatistics>(f, every); }),
-           py::arg("fluid"), py::arg("every") = 1)
+      .def(py::init([](const FluidLattice& f, long long every, bool fused) {
+             return std::make_shared<FluidStatistics>(f, every, fused); }),
+           py::arg("fluid"), py::arg("every") = 1, py::arg("fused") = true,
+           "fused: the fluid kernel takes the samples on the steps due (no second pass over the "
+           "populations); False: a kernel of their own after the step (the cross-check)")
+      .def_property_readonly("fused", &FluidStatistics::fused)
+      .def("sample", [](FluidStatistics& s, const FluidLattice& f) { s.sample(f); }, py::arg("fluid"),
+           "one sample of the stored state now, by the separate kernel")
       .def_property_readonly("samples", &FluidStatistics::samples)
       .def_property_readonly("first_step", &FluidStatistics::firstStep)
       .def_property_readonly("last_step", &FluidStatistics::lastStep)

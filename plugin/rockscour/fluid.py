@@ -336,10 +336,12 @@ class Fluid:
         probe.grid_shape = (nb, na)
         return probe
 
-    def statistics(self, every=1, vtk=True):
+    def statistics(self, every=1, vtk=True, fused=True):
         """Running mean and rms of pressure and velocity per cell, sampled every ``every`` steps
-        from now on (Statistics); with ``vtk`` its fields go into the ParaView files too."""
-        stats = Statistics(self, every)
+        from now on (Statistics); with ``vtk`` its fields go into the ParaView files too.
+        ``fused``: the fluid kernel takes the samples as it steps (no second pass over the
+        populations); False runs a kernel of their own after the step (the cross-check)."""
+        stats = Statistics(self, every, fused)
         if vtk:
             self.statistics_sampler = stats
         return stats

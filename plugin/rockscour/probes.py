@@ -155,9 +155,9 @@ class Statistics:
     """Running mean and rms (standard deviation over the samples) of pressure
     and velocity in every cell, from the samples since it started or was reset."""
 
-    def __init__(self, fluid, every=1):
+    def __init__(self, fluid, every=1, fused=True):
         self.fluid = fluid
-        self.core = _core.FluidStatistics(fluid.lattice, _whole(every, "statistics: every"))
+        self.core = _core.FluidStatistics(fluid.lattice, _whole(every, "statistics: every"), bool(fused))
         fluid.lattice.attach(self.core)
 
     @property
