@@ -264,7 +264,7 @@ def test_bad_inlet_outflow_and_probe_input_is_refused():
         make(**{"z+": Inlet((0, 0, -0.01), profile=bad)})
     with pytest.raises(ValueError, match=r"lattice Mach .* > max_mach = 0.1"):
         make(**{"z+": Inlet((0, 0, -0.08), patch=Rectangle((2, 2), (6, 6)))})
-    with pytest.raises(ValueError, match=r"turbulence = 2.0 must be <= 1"):
+    with pytest.raises(ValueError, match=r"Inlet turbulence = 2 must be finite and in \[0, 1\]"):
         Inlet((0, 0, -0.01), turbulence=2.0)
     with pytest.raises(ValueError, match="periodic but x- is not: periodic faces come in pairs"):
         Fluid((16, 8, 8), 1.0, nu=0.05, dt=1.0, boundaries={"x-": "outflow"})

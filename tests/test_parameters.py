@@ -11,7 +11,7 @@ from helpers_errors import refused
 from rockscour import Fluid, _core
 from rockscour.blocks import BlockSystem
 
-MODELS = ("fluid", "block_material", "block_system", "coupling", "fluid_engine", "block_engine")
+MODELS = ("fluid", "inlet", "block_material", "block_system", "coupling", "fluid_engine", "block_engine")
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -35,6 +35,28 @@ def test_fluid_signature_and_help_come_from_the_table():
         if p.unit:
             assert f"{p.name}(={p.default_text}) [{p.unit}]" in Fluid.__doc__
     assert "stop_mach(=0.5)" in Fluid.__doc__ and "in (max_mach, 1]" in Fluid.__doc__
+
+
+def test_inlet_signature_help_and_checks_come_from_the_table():
+    from rockscour import Inlet
+    from rockscour.inlets import OUTSIDE_RULES, PROFILES
+    rows = _core.parameters("inlet")
+    assert list(inspect.signature(Inlet.__init__).parameters)[1:] == [p.name for p in rows]
+    for p in rows:
+        assert f"{p.name}(={p.default_text})" in Inlet.__doc__
+    assert PROFILES == ("uniform", "parabolic", "power") and OUTSIDE_RULES[0] == "no_slip"
+    assert "ramp_time(=0) [s]" in Inlet.__doc__ and "velocity(=required) [m/s]" in Inlet.__doc__
+    for kwargs, message in (({"exponent": 0}, r"Inlet exponent = 0 must be finite and > 0"),
+                            ({"ramp_time": -1.0}, r"Inlet ramp_time = -1 s must be finite and >= 0"),
+                            ({"correlation_time": 0.0}, r"Inlet correlation_time = 0 s must be finite and > 0"),
+                            ({"seed": 1.5}, r"Inlet seed = 1.5 must be a whole number >= 0"),
+                            ({"profile": "cubic"}, r"Inlet profile.*one of 'uniform', 'parabolic', 'power'"),
+                            ({"outside": ("inflow", 0.0)}, r"Inlet outside.*one of 'no_slip', 'free_slip'")):
+        with pytest.raises(ValueError, match=message):
+            Inlet((0.0, 0.0, 1.0), **kwargs)
+    with pytest.raises(ValueError, match=r"Inlet velocity = \(1, 2\) must be three finite numbers \[m/s\]"):
+        Inlet((1, 2))
+    assert Inlet((0, 0, 1), seed=3).seed == 3 and Inlet((0, 0, 1)).correlation_time is None
 
 
 def test_lattice_settings_default_to_the_declared_values():

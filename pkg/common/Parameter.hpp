@@ -30,6 +30,8 @@ enum class ParameterKind {
   Cells,   // three whole numbers >= 1 (a grid shape)
   Text,    // a string
   Faces,   // a dict face -> boundary rule (the fluid's boundaries)
+  Object,  // a value the front end interprets and checks (a patch shape, a profile array or
+           // function, a table): declared and documented here, default None
 };
 
 struct Parameter {
@@ -91,6 +93,11 @@ struct Parameter {
   static constexpr Parameter facesOf(const char* name, const char* doc) {
     Parameter p = numberOf(name, "", 0, doc);
     p.kind = ParameterKind::Faces, p.optional = true;
+    return p;
+  }
+  static constexpr Parameter objectOf(const char* name, const char* unit, const char* doc) {
+    Parameter p = numberOf(name, unit, 0, doc);
+    p.kind = ParameterKind::Object, p.optional = true;
     return p;
   }
   constexpr Parameter above(double v) const { Parameter p = *this; p.lower = v, p.lowerOpen = true; return p; }

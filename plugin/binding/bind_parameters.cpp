@@ -12,6 +12,7 @@
 #include "pkg/dem/BlockMaterial.hpp"
 #include "pkg/dem/BlockSystem.hpp"
 #include "pkg/lbm/FluidParameters.hpp"
+#include "pkg/lbm/InletParameters.hpp"
 #include "plugin/binding/bindings.hpp"
 #include "plugin/binding/engine_options.hpp"
 #include "plugin/binding/parameters.hpp"
@@ -25,6 +26,7 @@ namespace {
 const std::map<std::string, const ParameterTable*>& tables() {
   static const std::map<std::string, const ParameterTable*> all{
       {"fluid", &lbm::kFluidParameters},
+      {"inlet", &lbm::kInletParameters},
       {"block_material", &dem::kBlockMaterialParameters},
       {"block_system", &dem::kBlockSystemParameters},
       {"coupling", &coupling::kCouplingParameters},
@@ -65,6 +67,7 @@ std::array<double, 3> triple(py::handle value, const std::string& spelled, const
 
 std::string defaultText(const Parameter& p) {
   std::ostringstream s;
+  if (p.required) return "required";
   switch (p.kind) {
     case ParameterKind::Flag: return p.number ? "True" : "False";
     case ParameterKind::Choice: return "'" + p.choice(0) + "'";
@@ -72,7 +75,6 @@ std::string defaultText(const Parameter& p) {
     case ParameterKind::Vector: s << "(" << p.number << ", " << p.number << ", " << p.number << ")"; return s.str();
     default: break;
   }
-  if (p.required) return "required";
   if (p.optional) return "None";
   s << p.number;
   return s.str();
@@ -100,6 +102,7 @@ const char* kindName(ParameterKind k) {
     case ParameterKind::Cells: return "cells";
     case ParameterKind::Text: return "text";
     case ParameterKind::Faces: return "faces";
+    case ParameterKind::Object: return "object";
   }
   return "";
 }
@@ -163,6 +166,8 @@ py::object checkedValue(const Parameter& p, py::handle value, const std::string&
     case ParameterKind::Faces:
       if (!py::isinstance<py::dict>(value)) refuse(spelled, value, "a dict face -> rule, e.g. dict(z-='no_slip')");
       return py::dict(py::reinterpret_borrow<py::dict>(value));  // a copy: the user's dict may change later
+    case ParameterKind::Object:
+      return py::reinterpret_borrow<py::object>(value);  // the front end checks it
   }
   throw std::logic_error("unknown parameter kind");
 }
@@ -177,7 +182,7 @@ void setValues(ParameterValues& values, const py::dict& given, const std::string
       for (const Parameter& q : table) known += (known.empty() ? "" : ", ") + q.spelled(values.spelling());
       throw py::type_error(owner + " has no parameter '" + key + "'; its parameters are " + known);
     }
-    if (p->kind == ParameterKind::Faces) continue;
+    if (p->kind == ParameterKind::Faces || p->kind == ParameterKind::Object) continue;
     py::object v = checkedValue(*p, item.second, key, values.spelling());
     if (v.is_none()) {
       values.setNone(*p);
@@ -202,6 +207,11 @@ void bindParameters(py::module_& m) {
       .def_property_readonly("default_text", &defaultText, "the default as help shows it")
       .def_property_readonly("required", [](const Parameter& p) { return p.required; })
       .def_property_readonly("optional", [](const Parameter& p) { return p.optional; })
+      .def_property_readonly("choices", [](const Parameter& p) {
+             std::vector<std::string> names;
+             if (p.kind == ParameterKind::Choice)
+               for (int i = 0; i < p.choiceCount(); ++i) names.push_back(p.choice(i));
+             return names; }, "the names a Choice parameter accepts, the default first (else empty)")
       .def_property_readonly("changeable", [](const Parameter& p) { return p.changeable; },
                              "may change once the model is built")
       .def("spelled", [](const Parameter& p, const std::string& s) { return p.spelled(spellingNamed(s)); },
@@ -215,7 +225,7 @@ void bindParameters(py::module_& m) {
           for (const Parameter& p : t) out.append(py::cast(p, py::return_value_policy::reference));
           return out;
         },
-        py::arg("model"), "The declared parameters of a model ('fluid', 'block_material', 'block_system', "
+        py::arg("model"), "The declared parameters of a model ('fluid', 'inlet', 'block_material', 'block_system', "
                           "'coupling', 'fluid_engine', 'block_engine'), in declaration order.");
   m.def("parameter_doc",
         [](const std::string& model, const std::string& name, const std::string& spelling) {

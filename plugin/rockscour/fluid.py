@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _core
 from .inlets import Inlet
+from .parameters import _signature, parameter_help
 from .probes import Probe, Statistics
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -84,30 +85,6 @@ def _parse_face_rule(face, rule):
     if value is not None:
         raise ValueError(f"{where}: {name} takes no value")
     return _core.PhysicalFace(_FACE_TYPES[name])
-
-
-def parameter_help(model, spelling="python"):
-    """The declared parameters of ``model`` (see ``_core.parameters``), one
-    entry each: name(=default) [unit], the doc line and the limits."""
-    lines = []
-    for p in _core.parameters(model):
-        unit = f" [{p.unit}]" if p.unit else ""
-        limits = p.limits(spelling)
-        limits = f"; {limits}" if p.kind in ("number", "whole") and limits != "a number" else ""
-        doc = _core.parameter_doc(model, p.name, spelling)
-        lines.append(f"      {p.spelled(spelling)}(={p.default_text}){unit}\n          {doc}{limits}")
-    return "\n".join(lines)
-
-
-def _signature(model, required):
-    """The call signature of a front end of ``model``, its parameters in declaration order
-    (``required``: no default)."""
-    import inspect
-    parameters = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
-    for p in _core.parameters(model):
-        default = inspect.Parameter.empty if p.name in required else p.default
-        parameters.append(inspect.Parameter(p.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=default))
-    return inspect.Signature(parameters)
 
 
 class Fluid:

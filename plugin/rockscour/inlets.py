@@ -21,10 +21,11 @@ import numbers
 import numpy as np
 
 from . import _core
+from .parameters import _signature, choices, parameter_help
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
-PROFILES = ("uniform", "parabolic", "power")
-OUTSIDE_RULES = ("no_slip", "free_slip", "outflow", "pressure_outlet", "equilibrium_outlet")
+PROFILES = choices("inlet", "profile")
+OUTSIDE_RULES = choices("inlet", "outside")
 
 
 def _pair(value, name):
@@ -105,53 +106,35 @@ def _number(value, name, low=None, high=None, low_open=False):
 
 
 class Inlet:
-    """A velocity inlet on a face patch.
+    """A velocity inlet on a face patch. Parameters (SI units; declared once, in
+    pkg/lbm/InletParameters.hpp):
 
-    velocity     (ux, uy, uz) [m/s]: the uniform velocity, the peak of 'parabolic'
-                 and 'power', the scale of a user profile's shape
-    patch        Rectangle, Circle, Ellipse, or None: the whole face
-    profile      'uniform'; 'parabolic' (Poiseuille: 1 - r^2 on a circle or
-                 ellipse, (1 - s^2)(1 - t^2) on a rectangle); 'power'
-                 ((1 - r)^(1/exponent), turbulent pipe flow, exponent 7); an
-                 array over the face cells, shape (n_b, n_a) of factors or
-                 (n_b, n_a, 3) of velocities [m/s]; or a callable f(a, b)
-                 of face coordinates [m] returning either, sampled once
-    exponent     of the 'power' profile (> 0)
-    outside      rule of the face outside the patch: 'no_slip', 'free_slip',
-                 'outflow', ('pressure_outlet', p [Pa]) or ('equilibrium_outlet', p [Pa])
-    turbulence   rms fluctuation / local inflow speed (0: none, at most 1): a
-                 random perturbation, correlated in time over correlation_time
-    correlation_time  [s] (default: one fluid step)
-    ramp_time    [s] cosine ramp from rest (0: full speed at once)
-    amplitude    None, or a table (times [s], factors): linear between, held
-                 past the ends; multiplies the ramp
-    seed         of the fluctuation
-    """
+"""
 
     def __init__(self, velocity, patch=None, profile="uniform", exponent=7.0, outside="no_slip",
                  turbulence=0.0, correlation_time=None, ramp_time=0.0, amplitude=None, seed=0):
-        try:
-            self.velocity = tuple(float(v) for v in velocity)
-        except (TypeError, ValueError):
-            raise ValueError(f"Inlet velocity = {velocity!r} must be (ux, uy, uz) [m/s]") from None
-        if len(self.velocity) != 3 or not all(math.isfinite(v) for v in self.velocity):
-            raise ValueError(f"Inlet velocity = {velocity!r} must be three finite numbers [m/s]")
+        def checked(name, value):
+            return _core.check_parameter("inlet", name, value, f"Inlet {name}")
+
+        self.velocity = checked("velocity", velocity)
         if patch is not None and not isinstance(patch, (Rectangle, Ellipse)):
             raise ValueError(f"Inlet patch = {patch!r} must be a Rectangle, Circle, Ellipse or None (whole face)")
         self.patch = patch
-        if isinstance(profile, str) and profile not in PROFILES:
+        if isinstance(profile, str):
+            checked("profile", profile)
+        elif not (callable(profile) or isinstance(profile, (list, tuple, np.ndarray))):
             raise ValueError(f"Inlet profile = {profile!r} must be one of {PROFILES}, an array or a callable")
         self.profile = profile
-        self.exponent = _number(exponent, "Inlet exponent", 0, low_open=True)
-        name = outside[0] if isinstance(outside, (tuple, list)) else outside
-        if name not in OUTSIDE_RULES:
-            raise ValueError(f"Inlet outside = {outside!r} must be one of {OUTSIDE_RULES} "
-                             "(the outlets as ('pressure_outlet', p) or ('equilibrium_outlet', p))")
+        self.exponent = checked("exponent", exponent)
+        name = outside[0] if isinstance(outside, (tuple, list)) and outside else outside
+        if not isinstance(name, str):
+            raise ValueError(f"Inlet outside = {outside!r} must be a rule name, or ('pressure_outlet', p) or "
+                             "('equilibrium_outlet', p)")
+        checked("outside", name)
         self.outside = outside
-        self.turbulence = _number(turbulence, "Inlet turbulence", 0, 1)
-        self.correlation_time = None if correlation_time is None else _number(
-            correlation_time, "Inlet correlation_time", 0, low_open=True)
-        self.ramp_time = _number(ramp_time, "Inlet ramp_time", 0)
+        self.turbulence = checked("turbulence", turbulence)
+        self.correlation_time = checked("correlation_time", correlation_time)
+        self.ramp_time = checked("ramp_time", ramp_time)
         self.amplitude = None
         if amplitude is not None:
             try:
@@ -166,7 +149,7 @@ class Inlet:
             if (np.diff(times) <= 0).any():
                 raise ValueError("Inlet amplitude: times must increase")
             self.amplitude = (times, values)
-        self.seed = int(seed)
+        self.seed = checked("seed", seed)
 
     def __repr__(self):
         return f"Inlet(velocity={self.velocity}, patch={self.patch!r}, profile={self.profile!r})"
@@ -255,3 +238,7 @@ class Inlet:
         fluid.lattice.set_inflow_patch(FACES.index(face), (velocity / units.velocity).reshape(-1, 3),
                                        inside.reshape(-1).astype(np.uint8), schedule,
                                        f"boundaries: face {face} inlet")
+
+
+Inlet.__doc__ += parameter_help("inlet", "python") + "\n"
+Inlet.__init__.__signature__ = _signature("inlet", required=("velocity",))
