@@ -75,7 +75,22 @@ def hiemenz_run(sol, cells_per_length, nu=0.04):
     j = int(np.argmax(ratio >= 0.99))
     delta99 = brentq(lambda y: CubicSpline(yc, ratio)(y) - 0.99, yc[j - 1], yc[j])
     displacement = np.sum(1 - ratio)  # integral of (1 - f') dy, midpoint rule over the cells
-    return {"shear_error": k / (a * math.sqrt(a / nu) * F2_AT_WALL) - 1, "stagnation": stagnation,
+    # The wall shear as the lattice carries it: the viscous stress rho nu du/dy
+    # from the stored (post-collision) populations' non-equilibrium momentum
+    # flux, -(1 - omega/2)/(1 - omega) (sum c_x c_y f* - rho u_x u_y) (the MRT's
+    # shear moments relax with omega = 1/tau), taken to the wall by the
+    # quadratic through the first three cell centres.
+    f = np.asarray(fluid.lattice.populations(False)).reshape(27, height, 2 * half)
+    q = np.arange(27)
+    cx, cy = q % 3 - 1, (q // 3) % 3 - 1  # pkg/lbm/D3Q27.hpp's order
+    rho = f.sum(axis=0)
+    flux = np.tensordot(cx * cy, f, 1) - np.tensordot(cx, f, 1) * np.tensordot(cy, f, 1) / rho
+    omega = 1 / fluid.tau
+    stress = -(1 - omega / 2) / (1 - omega) * flux / rho  # nu du/dy
+    wall_stress = (15 * stress[0] - 10 * stress[1] + 3 * stress[2]) / 8
+    k_stress = np.sum(wall_stress[central] * xc[central]) / np.sum(xc[central] ** 2)
+    return {"shear_error": k / (a * math.sqrt(a / nu) * F2_AT_WALL) - 1,
+            "stress_shear_error": k_stress / (nu * a * math.sqrt(a / nu) * F2_AT_WALL) - 1, "stagnation": stagnation,
             "delta99": delta99 / n, "displacement": displacement / n,
             "overshoot": ratio.max() - 1}
 
@@ -88,15 +103,20 @@ def test_hiemenz_stagnation_point_flow_against_the_exact_solution(hiemenz):
     assert abs(hiemenz.sol(0.0)[2] - F2_AT_WALL) < 1e-4  # the ODE solution itself
     results = {n: hiemenz_run(hiemenz, n) for n in (4, 8)}
     for n, r in results.items():
-        print(f"Hiemenz, sqrt(nu/a) = {n} cells: wall shear error {r['shear_error']:+.4f}, stagnation point "
+        print(f"Hiemenz, sqrt(nu/a) = {n} cells: wall shear error {r['shear_error']:+.4f} (velocity fit), "
+              f"{r['stress_shear_error']:+.4f} (lattice stress), stagnation point "
               f"{r['stagnation']} cells, delta99 {r['delta99']:.3f} sqrt(nu/a) (exact {eta99:.3f}, error "
               f"{r['delta99'] / eta99 - 1:+.3f}), displacement thickness {r['displacement']:.4f} (exact "
               f"{displacement_exact:.4f}), overshoot of u/(a x) {r['overshoot']:+.4f}")
-    e4, e8 = abs(results[4]["shear_error"]), abs(results[8]["shear_error"])
-    order = math.log2(e4 / e8)
-    print(f"observed order of the wall shear: {order:.2f}")
-    assert e8 < 0.02  # the issue's target
-    assert e8 < e4
+    # The velocity fit assumes the wall exactly at y = 0 and sees the bounce-back
+    # wall's second-order shift as a first-order error of the shear; the lattice
+    # stress does not.
+    for key, least_order in (("shear_error", 0.9), ("stress_shear_error", 1.5)):
+        e4, e8 = abs(results[4][key]), abs(results[8][key])
+        order = math.log2(e4 / e8)
+        print(f"observed order of the wall shear ({key}): {order:.2f}")
+        assert e8 < 0.02  # the issue's target
+        assert order > least_order
     for r in results.values():
         assert len(r["stagnation"]) == 1 and abs(r["stagnation"][0]) < 1.0
     # delta99 sits where f' is nearly flat (f'' ~ 0.03): a 0.1 % error in the
