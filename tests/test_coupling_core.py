@@ -163,6 +163,33 @@ def test_momentum_of_fluid_and_bodies_is_conserved(collision, les):
     assert drift < 1e-11
 
 
+def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel_away_from_the_body():
+    """The fused statistics run in the kernel with the partially saturated hook
+    too: away from the body they equal the separate kernel's (which re-reads
+    the stored populations); in the covered cells they sample the fluid's
+    moments before the blend, so they differ there (documented)."""
+    fluid = lattice_fluid((24, 20, 22), 0.8, les=True)
+    rng = np.random.default_rng(3)
+    fluid.initialise(velocity=1e-3 * rng.standard_normal((3, 22, 20, 24)))
+    c = fluid.couple()
+    c.add_sphere(3.5)
+    centre = np.array([[11.3, 9.6, 10.8]])
+    fused, separate = fluid.statistics(every=2), fluid.statistics(every=2, fused=False)
+    for _ in range(20):
+        c.set_states(centre, IDENTITY, np.array([[0.01, -0.005, 0.0]]), np.array([[0.0, 0.002, 0.0]]))
+        c.advance(2)
+    assert fused.samples == separate.samples == 20
+    x, y, z = fluid.cell_centres()
+    Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
+    away = ((X - centre[0, 0]) ** 2 + (Y - centre[0, 1]) ** 2 + (Z - centre[0, 2]) ** 2 > (3.5 + 1.5) ** 2).ravel()
+    difference = np.abs(fused.core.mean() - separate.core.mean())
+    scale = np.abs(separate.core.mean()).max(axis=1)
+    print(f"coupled: fused against separate mean, away from the body {difference[:, away].max(axis=1) / scale}, "
+          f"in and around it {difference[:, ~away].max(axis=1) / scale}")
+    assert (difference[:, away].max(axis=1) < 1e-12 * scale).all()
+    assert difference[1:, ~away].max() > 1e-6 * scale[1:].max()  # the blend moved the covered cells' velocity
+
+
 def test_solid_at_rest_in_fluid_at_rest_feels_nothing_and_drags_a_stream():
     """A body at rest in still fluid gets zero force; the same body moving through the
     fluid is dragged against its motion, and spinning gets a torque against its spin."""
