@@ -163,11 +163,12 @@ def test_momentum_of_fluid_and_bodies_is_conserved(collision, les):
     assert drift < 1e-11
 
 
-def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel_away_from_the_body():
+def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel():
     """The fused statistics run in the kernel with the partially saturated hook
-    too: away from the body they equal the separate kernel's (which re-reads
-    the stored populations); in the covered cells they sample the fluid's
-    moments before the blend, so they differ there (documented)."""
+    too. The fluid kernel samples a covered cell before the body's blend; the
+    blend then replaces that sample by the blended state, so the statistics
+    equal those of the separate kernel (which re-reads the stored populations)
+    in and around the body as well as away from it."""
     fluid = lattice_fluid((24, 20, 22), 0.8, les=True)
     rng = np.random.default_rng(3)
     fluid.initialise(velocity=1e-3 * rng.standard_normal((3, 22, 20, 24)))
@@ -181,13 +182,18 @@ def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel_away_from
     assert fused.samples == separate.samples == 20
     x, y, z = fluid.cell_centres()
     Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
-    away = ((X - centre[0, 0]) ** 2 + (Y - centre[0, 1]) ** 2 + (Z - centre[0, 2]) ** 2 > (3.5 + 1.5) ** 2).ravel()
-    difference = np.abs(fused.core.mean() - separate.core.mean())
-    scale = np.abs(separate.core.mean()).max(axis=1)
-    print(f"coupled: fused against separate mean, away from the body {difference[:, away].max(axis=1) / scale}, "
-          f"in and around it {difference[:, ~away].max(axis=1) / scale}")
-    assert (difference[:, away].max(axis=1) < 1e-12 * scale).all()
-    assert difference[1:, ~away].max() > 1e-6 * scale[1:].max()  # the blend moved the covered cells' velocity
+    near = ((X - centre[0, 0]) ** 2 + (Y - centre[0, 1]) ** 2 + (Z - centre[0, 2]) ** 2 <= (3.5 + 1.5) ** 2).ravel()
+    # (variances, not rms: a covered cell moving with the body has almost none,
+    # and the square root of a round-off-sized variance is not round-off sized)
+    for name, a, b in (("mean", fused.core.mean(), separate.core.mean()),
+                       ("variance", fused.core.rms() ** 2, separate.core.rms() ** 2)):
+        scale = np.abs(b).max(axis=1)
+        difference = np.abs(a - b)
+        print(f"coupled: fused against separate {name}, away from the body {difference[:, ~near].max(axis=1) / scale}, "
+              f"in and around it {difference[:, near].max(axis=1) / scale}")
+        assert (difference.max(axis=1) < 1e-12 * scale).all()
+    # the body really moved the covered cells (the replaced samples are not the fluid's own)
+    assert np.abs(separate.core.mean()[1:, near]).max() > 2 * np.abs(separate.core.mean()[1:, ~near]).max()
 
 
 def test_solid_at_rest_in_fluid_at_rest_feels_nothing_and_drags_a_stream():

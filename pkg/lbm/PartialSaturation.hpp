@@ -214,6 +214,8 @@ struct PartialSaturation {
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = (Real(1) - bTotal) * fluid.dst(q, cell) + solidPart[q];
     if (LES) fluid.storeVelocity(cell, blendedU, nuT);
+    // The fluid kernel sampled this cell before the blend: its statistics take the blended state.
+    if (fluid.stats.active) fluid.stats.resample(cell, drho, u, fluid.dst, fluid.pull.gravity);
   }
 };
 

@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "pkg/common/Pack.hpp"
+#include "pkg/lbm/CellMoments.hpp"
 #include "pkg/lbm/LatticeViews.hpp"
 
 namespace rockscour::lbm {
@@ -32,12 +33,37 @@ struct RunningStatistics {
       store(m, updated);
     }
   }
+  // Replaces the sample just added at `cell`, value `was`, by `now` (a cell
+  // a moving body covers is blended after the fluid kernel sampled it): with
+  // d = x - (the mean before it), the mean is that mean + d/n and the sum of
+  // squares gained d^2 (1 - 1/n).
+  KOKKOS_INLINE_FUNCTION void replace(long long cell, const double was[4], const double now[4]) const {
+    const double n = 1.0 / inverseCount;
+    for (int k = 0; k < 4; ++k) {
+      const double m = mean(k, cell);
+      const double before = n > 1.5 ? (n * m - was[k]) / (n - 1.0) : 0.0;
+      const double dWas = was[k] - before, dNow = now[k] - before;
+      mean(k, cell) = before + dNow * inverseCount;
+      squares(k, cell) += (dNow * dNow - dWas * dWas) * (1.0 - inverseCount);
+    }
+  }
   // From moments: drho = rho - 1, u the velocity (half-step force included).
   template <class T>
   KOKKOS_INLINE_FUNCTION void addMoments(long long cell, const T& drho, const T u[3]) const {
     using Sample = std::conditional_t<std::is_arithmetic_v<T>, double, T>;
     const Sample value[4] = {Sample(drho) / 3.0, Sample(u[0]), Sample(u[1]), Sample(u[2])};
     add(cell, value);
+  }
+  // The cell's sample, taken by addMoments from `drho`, `u`, replaced by the
+  // moments of its stored populations `f` (what the separate kernel reads).
+  template <class View, class Real>
+  KOKKOS_INLINE_FUNCTION void resample(long long cell, Real drho, const Real u[3], const View& f,
+                                       const Real gravity[3]) const {
+    const double was[4] = {double(drho) / 3.0, double(u[0]), double(u[1]), double(u[2])};
+    double rho, now[4];
+    storedMoments(f, cell, gravity, rho, now + 1);
+    now[0] = (rho - 1.0) / 3.0;
+    replace(cell, was, now);
   }
 
  private:
