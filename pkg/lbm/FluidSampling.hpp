@@ -78,12 +78,9 @@ struct StatisticsUpdate {
   RunningStatistics stats;
   double gravity[3];
   KOKKOS_INLINE_FUNCTION void operator()(const long long cell) const {
-    double drho = 0, u[3] = {0, 0, 0};
-    if (!(kinds.extent(0) && kinds(cell) == SolidCell)) {
-      storedMoments(f, cell, gravity, drho, u);
-      drho -= 1.0;
-    }
-    stats.addMoments(cell, drho, u);
+    double value[4] = {0, 0, 0, 0};
+    if (!(kinds.extent(0) && kinds(cell) == SolidCell)) RunningStatistics::storedSample(f, cell, gravity, value);
+    stats.add(cell, value);
   }
 };
 

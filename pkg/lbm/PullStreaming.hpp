@@ -79,8 +79,8 @@ struct PullStreaming {
   // Wall or inflow velocity of `face` where population q, arriving at
   // boundary cell `here` from it, was reflected at the half-way wall
   // [lattice]: the patch's inside it, the face rule's own elsewhere. A
-  // diagonal link meets the wall at here - c_q/2 along the face, so the profile is averaged over the face
-  // cells it passes between (as Ladd evaluates a moving body's velocity at
+  // diagonal link meets the wall at here - c_q/2 along the face, so the
+  // profile is averaged over the face cells it passes between (as Ladd evaluates a moving body's velocity at
   // the link's midpoint): sampling the cell's own value there would make the
   // mass flux first order wherever the profile varies along the face. Only
   // patch cells are averaged (a patch's edge keeps its cell's value); the

@@ -54,15 +54,22 @@ struct RunningStatistics {
     const Sample value[4] = {Sample(drho) / 3.0, Sample(u[0]), Sample(u[1]), Sample(u[2])};
     add(cell, value);
   }
-  // The cell's sample, taken by addMoments from `drho`, `u`, replaced by the
-  // moments of its stored populations `f` (what the separate kernel reads).
+  // The sample of a cell's stored (post-collision) populations `f`: what the
+  // separate kernel adds, and what a blended cell's sample is replaced by.
+  template <class View, class G>
+  KOKKOS_INLINE_FUNCTION static void storedSample(const View& f, long long cell, const G gravity[3],
+                                                  double value[4]) {
+    double rho;
+    storedMoments(f, cell, gravity, rho, value + 1);
+    value[0] = (rho - 1.0) / 3.0;
+  }
+  // The cell's sample, taken by addMoments from `drho`, `u`, replaced by storedSample.
   template <class View, class Real>
   KOKKOS_INLINE_FUNCTION void resample(long long cell, Real drho, const Real u[3], const View& f,
                                        const Real gravity[3]) const {
     const double was[4] = {double(drho) / 3.0, double(u[0]), double(u[1]), double(u[2])};
-    double rho, now[4];
-    storedMoments(f, cell, gravity, rho, now + 1);
-    now[0] = (rho - 1.0) / 3.0;
+    double now[4];
+    storedSample(f, cell, gravity, now);
     replace(cell, was, now);
   }
 
