@@ -90,6 +90,16 @@ rockscour_layer(dem SOURCES ${ROCKSCOUR_DEM_SOURCES} USES common
   LINKS Kokkos::kokkos OpenMP::OpenMP_CXX Eigen3::Eigen ${GLPK_LIBRARY} Qhull::qhull_r)
 target_include_directories(rockscour_dem SYSTEM PRIVATE "${GLPK_INCLUDE_DIR}")
 rockscour_layer(coupling SOURCES ${ROCKSCOUR_COUPLING_SOURCES} USES lbm dem LINKS Eigen3::Eigen)
+# The coverage integral's chord loops are clamps (min and max of doubles).
+# GCC vectorises them only where it may assume that no floating-point
+# operation traps (measured: a scalar loop with branches otherwise, most of
+# the coverage's time). The project never unmasks floating-point exceptions.
+# The vector loop sums each cell's chord lengths in another order (allowed by
+# its omp simd reduction): fractions change by rounding, at most 3.3e-16.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/pkg/coupling/SolidCoverage.cpp"
+                              PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
+endif()
 if(NOT ROCKSCOUR_PACK_BYTES STREQUAL "auto")
   if(NOT ROCKSCOUR_PACK_BYTES MATCHES "^(16|32|64|128)$")
     message(FATAL_ERROR "ROCKSCOUR_PACK_BYTES must be auto, 16, 32, 64 or 128 (got '${ROCKSCOUR_PACK_BYTES}')")

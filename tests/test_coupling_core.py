@@ -196,6 +196,44 @@ def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel():
     assert np.abs(separate.core.mean()[1:, near]).max() > 2 * np.abs(separate.core.mean()[1:, ~near]).max()
 
 
+@pytest.mark.parametrize("solid_operator,les", [("bounce_back", False), ("superposition", False),
+                                                 ("solid_bounce_back", True)])
+def test_blend_is_the_same_in_every_lane_of_a_pack_and_on_the_cell_path(solid_operator, les):
+    """The fluid kernel blends covered cells a SIMD pack at a time on its line
+    path and one at a time at the line's ends, where the last pack also
+    overlaps the one before it (nx = 21). Shifting the whole periodic scene
+    by k cells along x moves the body through every lane, both ends and the
+    overlap; the loads (taken once per cell) and the flow must not change
+    beyond round-off."""
+    shape = (21, 12, 11)
+    rng = np.random.default_rng(5)
+    velocity = 2e-3 * rng.standard_normal((3, shape[2], shape[1], shape[0]))
+    normals, offsets, _, _ = irregular_block()
+    q = rotation_quaternion((1, 2, 0.5), 0.7)[None]
+    v, w = np.array([[0.011, -0.004, 0.003]]), np.array([[0.001, 0.002, -0.003]])
+    runs = []
+    for k in range(shape[0]):
+        fluid = lattice_fluid(shape, 0.7, les=les, solid_operator=solid_operator)
+        fluid.initialise(velocity=np.roll(velocity, k, axis=3))
+        c = fluid.couple()
+        c.add_polyhedron(normals, offsets * 0.45)
+        x = np.array([[3.3 + k, 6.1, 5.4]])
+        loads = []
+        for _ in range(6):
+            c.set_states(x % shape[0], q, v, w)
+            c.advance(1)
+            loads.append(np.hstack([c.forces[0], c.torques[0]]))
+            x = x + v
+        runs.append((np.array(loads), np.roll(fluid.velocity(), -k, axis=3)))
+    reference_loads, reference_flow = runs[0]
+    load_error = max(np.abs(l - reference_loads).max() for l, _ in runs) / np.abs(reference_loads).max()
+    flow_error = max(np.abs(f - reference_flow).max() for _, f in runs) / np.abs(reference_flow).max()
+    print(f"{solid_operator} les={les}: over 21 shifts, loads differ by {load_error:.1e}, flow by {flow_error:.1e} "
+          f"(relative to their largest)")
+    assert np.abs(reference_loads).max() > 1e-4  # the body really exchanged momentum
+    assert load_error < 1e-12 and flow_error < 1e-12
+
+
 def test_solid_at_rest_in_fluid_at_rest_feels_nothing_and_drags_a_stream():
     """A body at rest in still fluid gets zero force; the same body moving through the
     fluid is dragged against its motion, and spinning gets a torque against its spin."""

@@ -184,6 +184,29 @@ struct ScalarOf<Pack<Real, W>> {
 template <class T>
 using ScalarOfT = typename ScalarOf<T>::type;
 
+// Lanes of a number type (1 for a scalar) and access to lane l, so code
+// written once for both can treat a Pack's cells one by one where it must.
+template <class T>
+inline constexpr int kLanesOf = 1;
+template <class Real, int W>
+inline constexpr int kLanesOf<Pack<Real, W>> = W;
+template <class Real, int W>
+KOKKOS_FORCEINLINE_FUNCTION Real laneOf(const Pack<Real, W>& a, int l) {
+  return a.v[l];
+}
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION Real laneOf(const Real& a, int) {
+  return a;
+}
+template <class Real, int W>
+KOKKOS_FORCEINLINE_FUNCTION void setLane(Pack<Real, W>& a, int l, Real value) {
+  a.v[l] = value;
+}
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION void setLane(Real& a, int, Real value) {
+  a = value;
+}
+
 // a*e for an integer e in {-1, 0, 1} known after unrolling: no multiply, and
 // no "0*a" that IEEE arithmetic would forbid the compiler to drop.
 template <class T>

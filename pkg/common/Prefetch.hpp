@@ -28,4 +28,19 @@ KOKKOS_FORCEINLINE_FUNCTION void prefetchAhead(const T* p) {
 #endif
 }
 
+// Prefetch the count elements from p (into every cache level: they are read
+// soon, and more than once): a short array read at a place the hardware
+// prefetchers cannot foresee.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void prefetchSpan(const T* p, long long count) {
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__)
+  if constexpr (kPrefetchBytes > 0)
+    for (long long byte = 0; byte < count * (long long)sizeof(T); byte += 64)
+      __builtin_prefetch(reinterpret_cast<const char*>(p) + byte, 0, 3);
+#else
+  (void)p;
+  (void)count;
+#endif
+}
+
 }  // namespace rockscour

@@ -74,9 +74,11 @@ int SolidCoverage::update(const std::vector<Eigen::Vector3d>& centres,
   std::vector<int> moved;
   for (int i = 0; i < size(); ++i) {
     Body& b = bodies_[i];
+    // (messages built only on failure: this loop runs over every body each step)
     if (!(centres[i].allFinite() && orientations[i].coeffs().allFinite()))
       require(false, "pose of body " + std::to_string(i) + " is not finite");
-    require(orientations[i].norm() > 0, "orientation of body " + std::to_string(i) + " is the zero quaternion");
+    if (!(orientations[i].norm() > 0))
+      require(false, "orientation of body " + std::to_string(i) + " is the zero quaternion");
     const Eigen::Quaterniond q = orientations[i].normalized();
     const bool same = b.covered && b.centre == centres[i] && b.orientation.coeffs() == q.coeffs();
     if (same) continue;

@@ -37,6 +37,8 @@
 // bounded weights stays finite.)
 #include <Kokkos_ScatterView.hpp>
 
+#include "pkg/common/Pack.hpp"
+#include "pkg/common/Prefetch.hpp"
 #include "pkg/common/Unroll.hpp"
 #include "pkg/lbm/Boundary.hpp"
 #include "pkg/lbm/Equilibrium.hpp"
@@ -74,6 +76,30 @@ using SolidLoadScatter =
     Kokkos::Experimental::ScatterView<double**, Kokkos::LayoutRight, ExecSpace,
                                       Kokkos::Experimental::ScatterSum>;
 
+// What the bodies covering one cell (T = Real) or the cells of a Pack ask of
+// their blend, lane by lane: the cover eps (all bodies, at most 1), which
+// operator the cell takes (exclusive 0/1 factors), and per slot the body,
+// its scaled share, the rigid velocity u_s at the cell and the arm from the
+// body's centre. A lane without cover has all zero: its blend is the identity.
+template <class T>
+struct CellCover {
+  using Real = ScalarOfT<T>;
+  T eps, buried, bounceBack, aroundSolid, superposition;
+  T share[kSolidsPerCell], us[kSolidsPerCell][3], arm[kSolidsPerCell][3];
+  int body[kSolidsPerCell][kLanesOf<T>];
+  int slots;  // slots in use in any lane
+  KOKKOS_INLINE_FUNCTION void clear() {
+    const T zero(Real(0));
+    eps = buried = bounceBack = aroundSolid = superposition = zero;
+    for (int s = 0; s < kSolidsPerCell; ++s) {
+      share[s] = zero;
+      for (int a = 0; a < 3; ++a) us[s][a] = arm[s][a] = zero;
+      for (int l = 0; l < kLanesOf<T>; ++l) body[s][l] = -1;
+    }
+    slots = 0;
+  }
+};
+
 // The Solids hook of StreamCollideKernel for moving bodies: who covers which
 // cell, the bodies' motions, the weighting and the load sums.
 template <class Real>
@@ -99,9 +125,11 @@ struct PartialSaturation {
   }
 
   // Blend the covered cells x0 <= x < x1 of line (y, z), which `fluid` has
-  // just collided and stored.
+  // just collided and stored, one cell at a time. `again`: these cells were
+  // blended before in this step from the same populations (a line redone
+  // cell by cell): their loads and statistics are already taken.
   template <class Fluid>
-  KOKKOS_INLINE_FUNCTION void blendRange(const Fluid& fluid, int y, int z, int x0, int x1) const {
+  KOKKOS_INLINE_FUNCTION void blendRange(const Fluid& fluid, int y, int z, int x0, int x1, bool again = false) const {
     const LatticeShape& sh = fluid.pull.shape;
     const long long line = y + (long long)sh.ny * z;
     int lo = coverage.lineStart(line), hi = coverage.lineStart(line + 1);
@@ -113,24 +141,94 @@ struct PartialSaturation {
       else hi = mid;
     }
     for (int e = lo; e < coverage.lineStart(line + 1) && coverage.cell(e) < end; ++e)
-      blendCell(fluid, e, int(coverage.cell(e) - line * sh.nx), y, z);
+      blendCell(fluid, e, int(coverage.cell(e) - line * sh.nx), y, z, again);
   }
 
   template <class Fluid>
-  KOKKOS_INLINE_FUNCTION void blendCell(const Fluid& fluid, const long long entry, int x, int y, int z) const {
+  KOKKOS_INLINE_FUNCTION void blendCell(const Fluid& fluid, const long long entry, int x, int y, int z,
+                                        bool again) const {
     const long long cell = coverage.cell(entry);
     if (Fluid::hasWalls && fluid.pull.kinds(cell) == SolidCell) return;
-    constexpr bool LES = Fluid::hasLES;
     // The fluid kernel has just collided this cell from the same
     // populations: its result f*_fluid (and, with LES, nu_t) is read back,
     // still in cache, rather than recomputed.
-    Real f[d3q27::Q], drho, j[3], u[3];
+    Real f[d3q27::Q], fOut[d3q27::Q], drho, u[3], blendedU[3];
     fluid.pull.gather(x, y, z, cell, f);
-    fluid.moments(f, drho, j, u);
-    const Real nuT = LES ? fluid.les.eddyViscosity(cell) : Real(0);
-    const Real rho = Real(1) + drho;
-    const Real u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) fOut[q] = fluid.dst(q, cell);
+    const Real nuT = Fluid::hasLES ? fluid.les.eddyViscosity(cell) : Real(0);
+    CellCover<Real> cover;
+    cover.clear();
+    coverLane(fluid, entry, x, y, z, cover, 0);
+    blend(fluid, f, nuT, cover, again ? 1 : 0, fOut, drho, u, blendedU);
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = fOut[q];
+    if (Fluid::hasLES) fluid.storeVelocity(cell, blendedU, nuT);
+    // The fluid kernel sampled this cell before the blend: its statistics take the blended state.
+    if (fluid.stats.active && !again) fluid.stats.resample(cell, drho, u, fluid.dst, fluid.pull.gravity);
+  }
 
+  // The entries of line (y, z): [begin, end). Those of the line two ahead
+  // are prefetched: a line's few entries are a short read at a place the
+  // hardware prefetchers cannot foresee, beside the populations' 54 streams.
+  KOKKOS_INLINE_FUNCTION void lineEntries(const LatticeShape& sh, int y, int z, int& begin, int& end) const {
+    const long long line = y + (long long)sh.ny * z;
+    begin = coverage.lineStart(line);
+    end = coverage.lineStart(line + 1);
+    constexpr long long ahead = 2;
+    if (line + ahead + 1 < (long long)coverage.lineStart.extent(0)) {
+      const int from = coverage.lineStart(line + ahead), count = coverage.lineStart(line + ahead + 1) - from;
+      if (count > 0) {
+        prefetchSpan(&coverage.cell(from), count);
+        prefetchSpan(&coverage.body(from, 0), count * kSolidsPerCell);
+        prefetchSpan(&coverage.fraction(from, 0), count * kSolidsPerCell);
+        prefetchSpan(&coverage.buried(from), count);
+      }
+    }
+  }
+
+  // The line path's hook: blend the covered ones among cells x .. x + W - 1
+  // of an interior line (a Pack P of W cells, collided into fOut, not yet
+  // stored). `entry` walks the line's entries [entry, end) from pack to pack
+  // (packs only move on, but the last one may start further back). Lanes
+  // below `counted` were blended by the previous pack (the packs overlap at
+  // the line's end): their loads are taken once. Returns the covered lanes
+  // as bits, 0 if none; blendedU is then the velocity the LES stores.
+  template <class Fluid, class P>
+  KOKKOS_INLINE_FUNCTION unsigned blendPack(const Fluid& fluid, int x, int y, int z, int& entry, int end,
+                                            int counted, const P f[d3q27::Q], const P& nuT, P fOut[d3q27::Q],
+                                            P blendedU[3]) const {
+    constexpr int W = kLanesOf<P>;
+    const long long here = fluid.pull.shape.index(x, y, z);
+    const int begin = coverage.lineStart(y + (long long)fluid.pull.shape.ny * z);
+    while (entry > begin && coverage.cell(entry - 1) >= here) --entry;
+    while (entry < end && coverage.cell(entry) < here) ++entry;
+    if (entry == end || coverage.cell(entry) >= here + W) return 0u;
+    CellCover<P> cover;
+    cover.clear();
+    unsigned covered = 0u;
+    for (int e = entry; e < end && coverage.cell(e) < here + W; ++e) {
+      const int l = int(coverage.cell(e) - here);
+      coverLane(fluid, e, x + l, y, z, cover, l);
+      covered |= 1u << l;
+    }
+    P drho, u[3];
+    blend(fluid, f, nuT, cover, counted, fOut, drho, u, blendedU);
+    return covered;
+  }
+
+ private:
+  // Weight B_s of a body covering `share` of the cell (its fraction,
+  // scaled), the cell relaxing with tau - 1/2 = relaxation.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T weightOf(const T& share, const T& relaxation, const T& denominator) const {
+    return weighting == SolidWeighting::Linear ? share : share * relaxation / denominator;
+  }
+
+  // Lane l of `cover`: the cell of coverage entry `entry` at (x, y, z).
+  template <class Fluid, class T>
+  KOKKOS_INLINE_FUNCTION void coverLane(const Fluid& fluid, long long entry, int x, int y, int z,
+                                        CellCover<T>& cover, int l) const {
     // Overlapping bodies may cover more than the cell: their fractions are
     // scaled to sum to 1, so that the weights B_s never sum past 1.
     Real eps = 0;
@@ -138,84 +236,125 @@ struct PartialSaturation {
       if (coverage.body(entry, s) >= 0) eps += coverage.fraction(entry, s);
     const Real scale = eps > Real(1) ? Real(1) / eps : Real(1);
     eps = eps > Real(1) ? Real(1) : eps;
-    // With LES the cell relaxes with the total viscosity: tau - 1/2 = 3 (nu + nu_t).
-    const Real relaxation = LES ? tauMinusHalf + Real(3) * nuT : tauMinusHalf;
-    const Real denominator = (Real(1) - eps) + relaxation;
+    setLane(cover.eps, l, eps);
+    // The operator by cell: a buried cell is reset (f + Omega_s - feq(u_s)
+    // is nothing there); the solid's bounce-back subtracts feq_qbar(u_s)
+    // per body, which in a fully covered cell would reflect the cell's
+    // velocity about u_s every step, an undamped period-2 oscillation of the
+    // cell and of the force: such a cell takes the non-equilibrium
+    // bounce-back, which sets its momentum to rho u_s.
+    const bool buried = coverage.buried(entry);
+    const bool aroundSolid = !buried && solidOperator == SolidOperator::SolidBounceBack && eps < Real(1);
+    const bool bounceBack = !buried && !aroundSolid && solidOperator != SolidOperator::Superposition;
+    setLane(cover.buried, l, Real(buried));
+    setLane(cover.aroundSolid, l, Real(aroundSolid));
+    setLane(cover.bounceBack, l, Real(bounceBack));
+    setLane(cover.superposition, l, Real(!buried && solidOperator == SolidOperator::Superposition));
+    const int at[3] = {x, y, z};
+    for (int s = 0; s < kSolidsPerCell; ++s) {
+      const int b = coverage.body(entry, s);
+      cover.body[s][l] = b;
+      if (b < 0) continue;
+      setLane(cover.share[s], l, coverage.fraction(entry, s) * scale);
+      Real r[3];
+      for (int a = 0; a < 3; ++a) {
+        r[a] = arm(fluid, a, at[a], b);
+        setLane(cover.arm[s][a], l, r[a]);
+      }
+      setLane(cover.us[s][0], l, motion.velocity(b, 0) + motion.spin(b, 1) * r[2] - motion.spin(b, 2) * r[1]);
+      setLane(cover.us[s][1], l, motion.velocity(b, 1) + motion.spin(b, 2) * r[0] - motion.spin(b, 0) * r[2]);
+      setLane(cover.us[s][2], l, motion.velocity(b, 2) + motion.spin(b, 0) * r[1] - motion.spin(b, 1) * r[0]);
+      cover.slots = cover.slots > s + 1 ? cover.slots : s + 1;
+    }
+  }
 
+  // The blend of a cell (T = Real) or of a Pack of cells, written once:
+  // f are the gathered populations, fOut the fluid's collision of them,
+  // replaced by the blended result; drho, u (the fluid's moments) and
+  // blendedU (u moved to the bodies' share) come back. Lanes without cover
+  // keep fOut exactly (their weights are 0, the selections below are 0/1
+  // factors). The loads of lanes l >= counted go to the bodies.
+  template <class Fluid, class T>
+  KOKKOS_INLINE_FUNCTION void blend(const Fluid& fluid, const T f[d3q27::Q], const T& nuT, const CellCover<T>& cover,
+                                    int counted, T fOut[d3q27::Q], T& drho, T u[3], T blendedU[3]) const {
+    T j[3];
+    fluid.moments(f, drho, j, u);
+    const T rho = Real(1) + drho;
+    const T u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    // With LES the cell relaxes with the total viscosity: tau - 1/2 = 3 (nu + nu_t).
+    const T relaxation = Fluid::hasLES ? tauMinusHalf + Real(3) * nuT : T(tauMinusHalf);
+    const T denominator = (Real(1) - cover.eps) + relaxation;
+    const T kept = Real(1) - Real(1) / (relaxation + Real(0.5));  // 1 - omega of the cell
     // f + Omega_s - feq(u_s), common to every body of the cell: the
     // non-equilibrium part of f reflected (bounce-back) or relaxed as the
     // fluid's BGK would (superposition), nothing in a buried cell.
-    const bool buried = coverage.buried(entry);
-    // (the solid's bounce-back subtracts feq_qbar(u_s) per body, below; in a fully
-    // covered cell it would reflect the cell's velocity about u_s every step, an
-    // undamped period-2 oscillation of the cell and of the force: such a cell
-    // takes the non-equilibrium bounce-back, which sets its momentum to rho u_s)
-    const bool aroundSolid = !buried && solidOperator == SolidOperator::SolidBounceBack && eps < Real(1);
-    const bool bounceBack = solidOperator == SolidOperator::BounceBack ||
-                            (solidOperator == SolidOperator::SolidBounceBack && !aroundSolid);
-    const Real kept = Real(1) - Real(1) / (relaxation + Real(0.5));  // 1 - omega of the cell
     // (Loops run over the direction pairs q, opposite(q), q <= 13 = rest.)
     constexpr int pairs = d3q27::Q / 2 + 1;
-    Real reflected[d3q27::Q];
+    T reflected[d3q27::Q];
     ROCKSCOUR_UNROLL
     for (int q = 0; q < pairs; ++q) {
       const int qbar = d3q27::opposite(q);
-      Real eq, eqBar;
+      T eq, eqBar;
       equilibriumDeviationPair(q, drho, rho, dotLattice(q, u[0], u[1], u[2]), u2, eq, eqBar);
-      const Real neq = f[q] - eq, neqBar = f[qbar] - eqBar;
-      reflected[q] = buried ? Real(0) : bounceBack ? neqBar : aroundSolid ? f[qbar] : kept * neq;
-      reflected[qbar] = buried ? Real(0) : bounceBack ? neq : aroundSolid ? f[q] : kept * neqBar;
+      const T neq = f[q] - eq, neqBar = f[qbar] - eqBar;
+      reflected[q] = cover.bounceBack * neqBar + cover.aroundSolid * f[qbar] + cover.superposition * (kept * neq);
+      reflected[qbar] = cover.bounceBack * neq + cover.aroundSolid * f[q] + cover.superposition * (kept * neqBar);
     }
-    Real blendedU[3] = {u[0], u[1], u[2]};
-    Real bTotal = 0;
-    Real solidPart[d3q27::Q];
+    T solidPart[d3q27::Q], bTotal(Real(0));
     ROCKSCOUR_UNROLL
-    for (int q = 0; q < d3q27::Q; ++q) solidPart[q] = 0;
-    auto load = loads.access();
-    for (int s = 0; s < kSolidsPerCell; ++s) {
-      const int b = coverage.body(entry, s);
-      if (b < 0) continue;
-      const Real share = coverage.fraction(entry, s) * scale;
-      const Real weight = weighting == SolidWeighting::Linear ? share : share * relaxation / denominator;
-      if (!(weight > Real(0))) continue;
-      const Real r[3] = {arm(fluid, 0, x, b), arm(fluid, 1, y, b), arm(fluid, 2, z, b)};
-      const Real us[3] = {motion.velocity(b, 0) + motion.spin(b, 1) * r[2] - motion.spin(b, 2) * r[1],
-                          motion.velocity(b, 1) + motion.spin(b, 2) * r[0] - motion.spin(b, 0) * r[2],
-                          motion.velocity(b, 2) + motion.spin(b, 0) * r[1] - motion.spin(b, 1) * r[0]};
-      const Real us2 = us[0] * us[0] + us[1] * us[1] + us[2] * us[2];
+    for (int q = 0; q < d3q27::Q; ++q) solidPart[q] = T(Real(0));
+    for (int a = 0; a < 3; ++a) blendedU[a] = u[a];
+    for (int s = 0; s < cover.slots; ++s) {
+      const T weight = weightOf(cover.share[s], relaxation, denominator);
+      const T* us = cover.us[s];
+      const T us2 = us[0] * us[0] + us[1] * us[1] + us[2] * us[2];
       ROCKSCOUR_UNROLL
       for (int q = 0; q < pairs; ++q) {
         const int qbar = d3q27::opposite(q);
-        Real eq, eqBar;
+        T eq, eqBar;
         equilibriumDeviationPair(q, drho, rho, dotLattice(q, us[0], us[1], us[2]), us2, eq, eqBar);
-        solidPart[q] += weight * (reflected[q] + eq - (aroundSolid ? eqBar : Real(0)));
-        if (qbar != q) solidPart[qbar] += weight * (reflected[qbar] + eqBar - (aroundSolid ? eq : Real(0)));
+        solidPart[q] += weight * (reflected[q] + eq - cover.aroundSolid * eqBar);
+        if (qbar != q) solidPart[qbar] += weight * (reflected[qbar] + eqBar - cover.aroundSolid * eq);
       }
-      // Force on the body: minus the momentum its share of the cell received,
-      // sum c Omega_s = rho u_s + rho u - 2 j (bounce-back),
-      // rho u_s - j + (1 - omega)(j - rho u) (superposition), 2 (rho u_s - j)
-      // (the solid's bounce-back), rho u_s - j (buried).
-      double F[3];
-      for (int a = 0; a < 3; ++a) {
-        const double toSolid = double(rho) * double(us[a]) - double(j[a]);
-        const double exchanged = buried        ? toSolid
-                                 : bounceBack  ? toSolid + double(rho) * double(u[a]) - double(j[a])
-                                 : aroundSolid ? 2.0 * toSolid
-                                               : toSolid + double(kept) * (double(j[a]) - double(rho) * double(u[a]));
-        F[a] = -double(weight) * exchanged;
-        load(b, a) += F[a];
-        blendedU[a] += weight * (us[a] - u[a]);
-      }
-      load(b, 3) += double(r[1]) * F[2] - double(r[2]) * F[1];
-      load(b, 4) += double(r[2]) * F[0] - double(r[0]) * F[2];
-      load(b, 5) += double(r[0]) * F[1] - double(r[1]) * F[0];
+      for (int a = 0; a < 3; ++a) blendedU[a] += weight * (us[a] - u[a]);
       bTotal += weight;
+      addLoads(cover, s, counted, weight, rho, j, u, kept);
     }
     ROCKSCOUR_UNROLL
-    for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = (Real(1) - bTotal) * fluid.dst(q, cell) + solidPart[q];
-    if (LES) fluid.storeVelocity(cell, blendedU, nuT);
-    // The fluid kernel sampled this cell before the blend: its statistics take the blended state.
-    if (fluid.stats.active) fluid.stats.resample(cell, drho, u, fluid.dst, fluid.pull.gravity);
+    for (int q = 0; q < d3q27::Q; ++q) fOut[q] = (Real(1) - bTotal) * fOut[q] + solidPart[q];
+  }
+
+  // Force on the body of slot s in each lane l >= counted: minus the
+  // momentum its share of the cell received, sum c Omega_s =
+  // rho u_s + rho u - 2 j (bounce-back), rho u_s - j + (1 - omega)(j - rho u)
+  // (superposition), 2 (rho u_s - j) (the solid's bounce-back), rho u_s - j
+  // (buried); the torque is its moment about the centre. In double, lane by lane.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION void addLoads(const CellCover<T>& cover, int s, int counted, const T& weight, const T& rho,
+                                       const T j[3], const T u[3], const T& kept) const {
+    auto load = loads.access();
+    for (int l = counted; l < kLanesOf<T>; ++l) {
+      const int b = cover.body[s][l];
+      const double w = double(laneOf(weight, l));
+      if (b < 0 || !(w > 0.0)) continue;
+      const double r = double(laneOf(rho, l)), k = double(laneOf(kept, l));
+      double F[3];
+      for (int a = 0; a < 3; ++a) {
+        const double ja = double(laneOf(j[a], l)), ua = double(laneOf(u[a], l));
+        const double toSolid = r * double(laneOf(cover.us[s][a], l)) - ja;
+        const double exchanged = laneOf(cover.buried, l) > Real(0)        ? toSolid
+                                 : laneOf(cover.bounceBack, l) > Real(0)  ? toSolid + r * ua - ja
+                                 : laneOf(cover.aroundSolid, l) > Real(0) ? 2.0 * toSolid
+                                                                          : toSolid + k * (ja - r * ua);
+        F[a] = -w * exchanged;
+        load(b, a) += F[a];
+      }
+      const double arm[3] = {double(laneOf(cover.arm[s][0], l)), double(laneOf(cover.arm[s][1], l)),
+                             double(laneOf(cover.arm[s][2], l))};
+      load(b, 3) += arm[1] * F[2] - arm[2] * F[1];
+      load(b, 4) += arm[2] * F[0] - arm[0] * F[2];
+      load(b, 5) += arm[0] * F[1] - arm[1] * F[0];
+    }
   }
 };
 

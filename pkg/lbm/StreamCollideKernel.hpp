@@ -5,8 +5,10 @@
 //   Forcing - body acceleration (Guo 2002),
 //   LES     - WALE eddy viscosity from the stored velocity field,
 //   Walls   - any non-periodic face or solid cell,
-//   Solids  - a hook that blends moving solids into the cells just stored
-//             (PartialSaturation.hpp); NoSolids compiles it away.
+//   Solids  - a hook that blends moving solids into the cells just collided,
+//             a Pack at a time before the line path stores them, a cell at
+//             a time after the general path did (PartialSaturation.hpp);
+//             NoSolids compiles it away.
 // On a step that samples running statistics (stats.active, a run-time switch:
 // one step in `every`), each fluid cell adds its moments to them.
 #include "pkg/common/Math.hpp"
@@ -44,8 +46,6 @@ struct EddyViscosityFields {
 // The Solids hook of a scene without moving solids.
 struct NoSolids {
   static constexpr bool present = false;
-  template <class Fluid>
-  KOKKOS_INLINE_FUNCTION void blendRange(const Fluid&, int, int, int, int) const {}
 };
 
 template <class Real, class Collision, bool Forcing, bool LES, bool Walls, class Solids = NoSolids>
@@ -73,12 +73,12 @@ struct StreamCollideKernel {
   KOKKOS_INLINE_FUNCTION void operator()(const long long item) const {
     int x0, x1, y, z;
     pull.shape.decompose(item, x0, x1, y, z);
-    if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item)))
-      updateInteriorLine(y, z);
-    else
+    if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item))) {
+      updateInteriorLine(y, z);  // blends its covered cells itself
+    } else {
       for (int x = x0; x < x1; ++x) updateCell(x, y, z);
-    // After the whole range is stored: the line path rewrites a few cells.
-    if (Solids::present) solids.blendRange(*this, y, z, x0, x1);
+      if constexpr (Solids::present) solids.blendRange(*this, y, z, x0, x1);
+    }
   }
 
   // Collision of gathered (zero-centred) populations f into fOut; drho, u and
@@ -219,7 +219,10 @@ struct StreamCollideKernel {
     // at nx - 2: a few cells are computed twice (same inputs, same result)
     // rather than left to the slower cell-by-cell path.
     const int last = nx - 1 - lanes;
-    int sampledEnd = 1;  // statistics are taken once per cell, also where packs overlap
+    int entry = 0, entryEnd = 0;  // the line's covered cells, walked pack by pack
+    if constexpr (Solids::present) solids.lineEntries(sh, y, z, entry, entryEnd);
+    const bool lineCovered = entry < entryEnd;
+    int doneEnd = 1;  // statistics and loads are taken once per cell, also where packs overlap
     for (int x = 1; last >= 1;) {
       Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], drho, u[3], nuT;
       ROCKSCOUR_UNROLL
@@ -238,6 +241,11 @@ struct StreamCollideKernel {
         }
       }
       alarm |= collide(f, grad, fOut, drho, u, nuT);
+      const int fresh = doneEnd - x > 0 ? doneEnd - x : 0;  // lanes not taken yet start here
+      unsigned covered = 0u;
+      Lanes blendedU[3];
+      if constexpr (Solids::present)
+        if (lineCovered) covered = solids.blendPack(*this, x, y, z, entry, entryEnd, fresh, f, nuT, fOut, blendedU);
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
       if (stats.active) {
@@ -245,7 +253,6 @@ struct StreamCollideKernel {
           prefetchAhead<true>(&stats.mean(k, here + x));
           prefetchAhead<true>(&stats.squares(k, here + x));
         }
-        const int fresh = sampledEnd - x > 0 ? sampledEnd - x : 0;  // lanes not sampled yet start here
         bool whole = false;  // the pack at once (the statistics are double)
         if constexpr (std::is_same_v<Real, double>) {
           if (fresh == 0) {
@@ -257,10 +264,16 @@ struct StreamCollideKernel {
           const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
           stats.addMoments(here + x + l, Real(drho.v[l]), ul);
         }
-        sampledEnd = x + lanes;
+        // Covered cells were sampled as the fluid left them: they take the blended state.
+        for (int l = fresh; covered >> l; ++l)
+          if (covered >> l & 1u) {
+            const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
+            stats.resample(here + x + l, drho.v[l], ul, dst, pull.gravity);
+          }
       }
+      doneEnd = x + lanes;
       if (LES) {
-        for (int a = 0; a < 3; ++a) u[a].store(&les.velocityNew(a, here + x));
+        for (int a = 0; a < 3; ++a) (covered ? blendedU[a] : u[a]).store(&les.velocityNew(a, here + x));
         nuT.store(&les.eddyViscosity(here + x));
       }
       if (x == last) break;
@@ -271,10 +284,17 @@ struct StreamCollideKernel {
       for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);
     updateCell(0, y, z);
     updateCell(nx - 1, y, z);
+    if constexpr (Solids::present) {
+      if (last < 1) solids.blendRange(*this, y, z, 1, nx - 1);
+      solids.blendRange(*this, y, z, 0, 1);
+      solids.blendRange(*this, y, z, nx - 1, nx);
+    }
     // Rare path (a blow-up, or the one step that warns): redo the line cell
     // by cell to flag the exact cell.
-    if (alarm != CellCalm)
+    if (alarm != CellCalm) {
       for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z, false);
+      if constexpr (Solids::present) solids.blendRange(*this, y, z, 1, nx - 1, /*again=*/true);
+    }
   }
 
   // Neighbour coordinates lo, hi of coordinate c along axis b and the inverse
