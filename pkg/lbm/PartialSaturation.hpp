@@ -304,6 +304,8 @@ struct PartialSaturation {
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) solidPart[q] = T(Real(0));
     for (int a = 0; a < 3; ++a) blendedU[a] = u[a];
+    T own[3];  // the bodies' forces' part from the cell's own motion (addLoads)
+    for (int a = 0; a < 3; ++a) own[a] = (cover.bounceBack - cover.superposition * kept) * (rho * u[a] - j[a]);
     for (int s = 0; s < cover.slots; ++s) {
       const T weight = weightOf(cover.share[s], relaxation, denominator);
       const T* us = cover.us[s];
@@ -318,43 +320,50 @@ struct PartialSaturation {
       }
       for (int a = 0; a < 3; ++a) blendedU[a] += weight * (us[a] - u[a]);
       bTotal += weight;
-      addLoads(cover, s, counted, weight, rho, j, u, kept);
+      addLoads(cover, s, counted, weight, rho, j, own);
     }
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) fOut[q] = (Real(1) - bTotal) * fOut[q] + solidPart[q];
   }
 
   // Force on the body of slot s in each lane l >= counted: minus the
-  // momentum its share of the cell received, sum c Omega_s =
-  // rho u_s + rho u - 2 j (bounce-back), rho u_s - j + (1 - omega)(j - rho u)
-  // (superposition), 2 (rho u_s - j) (the solid's bounce-back), rho u_s - j
-  // (buried); the torque is its moment about the centre. In double, lane by lane.
+  // momentum its share of the cell received, weight x sum c Omega_s, with
+  // sum c Omega_s = rho u_s + rho u - 2 j (bounce-back),
+  // rho u_s - j + (1 - omega)(j - rho u) (superposition), 2 (rho u_s - j)
+  // (the solid's bounce-back), rho u_s - j (buried): (1 + aroundSolid)
+  // (rho u_s - j) + own, own = (bounceBack - superposition (1 - omega))
+  // (rho u - j), the part that does not depend on the body. The torque is
+  // its moment about the centre. Lanes of one body are summed before they
+  // go to the body's load (one access per body and pack, not per cell).
   template <class T>
   KOKKOS_INLINE_FUNCTION void addLoads(const CellCover<T>& cover, int s, int counted, const T& weight, const T& rho,
-                                       const T j[3], const T u[3], const T& kept) const {
+                                       const T j[3], const T own[3]) const {
+    T F[3];
+    const T factor = Real(1) + cover.aroundSolid;
+    for (int a = 0; a < 3; ++a) F[a] = -weight * (factor * (rho * cover.us[s][a] - j[a]) + own[a]);
+    const T* r = cover.arm[s];
+    const T M[3] = {r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2], r[0] * F[1] - r[1] * F[0]};
     auto load = loads.access();
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    int current = -1;
+    const auto flush = [&]() {
+      if (current >= 0)
+        for (int k = 0; k < 6; ++k) load(current, k) += sum[k];
+    };
     for (int l = counted; l < kLanesOf<T>; ++l) {
       const int b = cover.body[s][l];
-      const double w = double(laneOf(weight, l));
-      if (b < 0 || !(w > 0.0)) continue;
-      const double r = double(laneOf(rho, l)), k = double(laneOf(kept, l));
-      double F[3];
-      for (int a = 0; a < 3; ++a) {
-        const double ja = double(laneOf(j[a], l)), ua = double(laneOf(u[a], l));
-        const double toSolid = r * double(laneOf(cover.us[s][a], l)) - ja;
-        const double exchanged = laneOf(cover.buried, l) > Real(0)        ? toSolid
-                                 : laneOf(cover.bounceBack, l) > Real(0)  ? toSolid + r * ua - ja
-                                 : laneOf(cover.aroundSolid, l) > Real(0) ? 2.0 * toSolid
-                                                                          : toSolid + k * (ja - r * ua);
-        F[a] = -w * exchanged;
-        load(b, a) += F[a];
+      if (b < 0 || !(laneOf(weight, l) > Real(0))) continue;
+      if (b != current) {
+        flush();
+        current = b;
+        for (int k = 0; k < 6; ++k) sum[k] = 0;
       }
-      const double arm[3] = {double(laneOf(cover.arm[s][0], l)), double(laneOf(cover.arm[s][1], l)),
-                             double(laneOf(cover.arm[s][2], l))};
-      load(b, 3) += arm[1] * F[2] - arm[2] * F[1];
-      load(b, 4) += arm[2] * F[0] - arm[0] * F[2];
-      load(b, 5) += arm[0] * F[1] - arm[1] * F[0];
+      for (int a = 0; a < 3; ++a) {
+        sum[a] += double(laneOf(F[a], l));
+        sum[3 + a] += double(laneOf(M[a], l));
+      }
     }
+    flush();
   }
 };
 
