@@ -86,6 +86,74 @@ def test_only_moved_bodies_are_recomputed_and_shared_cells_hold_both():
         assert abs(c.covered_volume(body) / 512 - 1) < 1e-3
 
 
+@pytest.mark.parametrize("periodic", [(True, True, True), (False, True, False)])
+def test_merged_coverage_equals_a_dense_grid_reference(periodic):
+    """Overlapping spheres and turned blocks, some across periodic faces or
+    against closed ones: the merged entries (sorted distinct cells, up to four
+    bodies per cell in body order, the largest fractions kept) and the buried
+    flags equal what numpy builds on a dense grid from each body's own cells
+    (a coverage holding that body alone)."""
+    shape, count = (20, 18, 15), 16
+    rng = np.random.default_rng(11)
+    normals, offsets, _, _ = irregular_block()
+    scales = rng.uniform(0.35, 0.65, count)
+    radii = rng.uniform(2.0, 4.5, count)
+    centres = rng.uniform(0.3, 0.7, (count, 3)) * np.array(shape)
+    centres[:3] = [[1.0, 9.0, 7.0], [10.0, 0.5, 14.5], [19.5, 17.5, 1.0]]  # across faces
+    q = rng.normal(size=(count, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+
+    def add(c, b):
+        if b % 3 == 0:
+            c.add_sphere(radii[b])
+        else:
+            c.add_polyhedron(normals, offsets * scales[b])
+
+    merged = coverage(shape, periodic=periodic)
+    for b in range(count):
+        add(merged, b)
+    merged.update(centres, q)
+    n = int(np.prod(shape))
+    ids, eps = -np.ones((n, 4), int), np.zeros((n, 4))
+    overflow = 0
+    for b in range(count):  # slots filled in body order; when full, the smallest gives way to a larger one
+        alone = coverage(shape, periodic=periodic)
+        add(alone, b)
+        alone.update(centres[b:b + 1], q[b:b + 1])
+        for cell, fraction in zip(np.asarray(alone.cells), np.asarray(alone.fractions)[:, 0]):
+            free = np.nonzero(ids[cell] < 0)[0]
+            if len(free):
+                ids[cell, free[0]], eps[cell, free[0]] = b, fraction
+                continue
+            overflow += 1
+            smallest = int(np.argmin(eps[cell]))
+            if fraction > eps[cell, smallest]:
+                ids[cell, smallest], eps[cell, smallest] = b, fraction
+    cells = np.asarray(merged.cells)
+    np.testing.assert_array_equal(cells, np.nonzero((ids >= 0).any(axis=1))[0])
+    np.testing.assert_array_equal(np.asarray(merged.bodies), ids[cells])
+    np.testing.assert_array_equal(np.asarray(merged.fractions), eps[cells])
+    assert merged.overflow_count == overflow
+
+    # Buried: the cell and its 26 neighbours full; across a closed face counts as covered.
+    grid = (eps.sum(axis=1) >= 1.0 - 1e-12).reshape(shape[2], shape[1], shape[0])
+    buried = grid.copy()
+    for shift in np.ndindex(3, 3, 3):
+        d = np.array(shift) - 1  # (dz, dy, dx)
+        neighbour = np.roll(grid, tuple(-d), axis=(0, 1, 2))
+        for axis, size, open_ in zip(range(3), grid.shape, (periodic[2], periodic[1], periodic[0])):
+            if d[axis] and not open_:
+                index = [slice(None)] * 3
+                index[axis] = slice(size - 1, size) if d[axis] > 0 else slice(0, 1)
+                neighbour[tuple(index)] = True
+        buried &= neighbour
+    expected = buried.ravel()[cells]
+    print(f"periodic={periodic}: {len(cells)} entries, {int(grid.sum())} full, {int(expected.sum())} buried, "
+          f"{overflow} overflowing contributions")
+    assert expected.sum() > 0 and (np.asarray(merged.bodies)[:, 1] >= 0).any()
+    np.testing.assert_array_equal(np.asarray(merged.buried).astype(bool), expected)
+
+
 def test_periodic_wrap_and_closed_faces():
     """A body across a periodic face keeps its whole volume; across a closed face only
     the part inside the grid is covered."""

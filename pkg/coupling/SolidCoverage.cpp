@@ -19,7 +19,6 @@ SolidCoverage::SolidCoverage(const CoverageGrid& grid) : grid_(grid) {
   require(std::isfinite(grid_.dx) && grid_.dx > 0, "coverage grid cell size dx must be finite and > 0");
   require(grid_.origin.allFinite(), "coverage grid origin must be finite");
   kCouplingParameters.check("subsamples", grid_.subsamples, Spelling::Python);
-  entryOfCell_.assign(std::size_t(grid_.cells[0]) * grid_.cells[1] * grid_.cells[2], -1);
 }
 
 int SolidCoverage::addSphere(double radius) {
@@ -253,40 +252,48 @@ long long SolidCoverage::cover(Body& body) const {
 
 void SolidCoverage::merge() {
   constexpr int slots = lbm::kSolidsPerCell;
-  // The distinct covered cells, sorted (the order the fluid lattice takes):
-  // a counting sort by x-line, then each line's few cells sorted.
-  cells_.clear();
-  for (const Body& body : bodies_)
-    for (long long c : body.cell)
-      if (entryOfCell_[c] < 0) {
-        entryOfCell_[c] = 0;
-        cells_.push_back(c);
-      }
-  const long long m = (long long)cells_.size();
+  // Every body's (cell, fraction) sorted by cell, the order the fluid lattice
+  // takes: a counting sort by x-line, then each line's few items sorted by
+  // cell. Both sorts are stable, so a cell's bodies stay in body order, the
+  // order its slots are filled in. (No dense map of the grid: its lookups,
+  // scattered over 4 bytes per grid cell, had cost as much as the chords.)
   const long long lines = (long long)grid_.cells[1] * grid_.cells[2];
   const FixedDivisor perLine(grid_.cells[0]);
-  lineStart_.assign(lines + 1, 0);
-  lineOfCell_.resize(m);
-  for (long long e = 0; e < m; ++e) ++lineStart_[(lineOfCell_[e] = perLine.quotient(cells_[e])) + 1];
-  for (long long l = 0; l < lines; ++l) lineStart_[l + 1] += lineStart_[l];
-  sorted_.resize(m);
-  for (long long e = 0; e < m; ++e) sorted_[lineStart_[lineOfCell_[e]]++] = cells_[e];
-  // (lineStart_ now holds each line's end: line l spans [end(l-1), end(l)).)
-  for (long long l = 0, begin = 0; l < lines; begin = lineStart_[l++])
-    if (!std::is_sorted(sorted_.begin() + begin, sorted_.begin() + lineStart_[l]))
-      std::sort(sorted_.begin() + begin, sorted_.begin() + lineStart_[l]);
-  cells_.swap(sorted_);
-  for (long long e = 0; e < m; ++e) entryOfCell_[cells_[e]] = int(e);
-
-  slotBodies_.assign(std::size_t(m) * slots, -1);
-  slotFractions_.assign(std::size_t(m) * slots, 0.0);
-  overflow_ = 0;
+  itemStart_.assign(lines + 1, 0);
+  long long items = 0;
+  for (const Body& body : bodies_) {
+    for (long long c : body.cell) ++itemStart_[perLine.quotient(c) + 1];
+    items += (long long)body.cell.size();
+  }
+  for (long long l = 0; l < lines; ++l) itemStart_[l + 1] += itemStart_[l];
+  cursor_.assign(itemStart_.begin(), itemStart_.end() - 1);
+  items_.resize(items);
   for (int b = 0; b < size(); ++b) {
     const Body& body = bodies_[b];
-    for (std::size_t e = 0; e < body.cell.size(); ++e) {
-      const std::size_t entry = entryOfCell_[body.cell[e]];
-      int* ids = &slotBodies_[entry * slots];
-      double* eps = &slotFractions_[entry * slots];
+    for (std::size_t e = 0; e < body.cell.size(); ++e)
+      items_[cursor_[perLine.quotient(body.cell[e])]++] = {body.cell[e], b, body.fraction[e]};
+  }
+  const auto byCell = [](const Item& a, const Item& b) { return a.cell < b.cell; };
+
+  // One entry per distinct cell; a cell covered by more bodies than slots
+  // keeps the largest fractions.
+  cells_.clear();
+  slotBodies_.clear();
+  slotFractions_.clear();
+  entryStart_.resize(lines + 1);
+  overflow_ = 0;
+  for (long long l = 0; l < lines; ++l) {
+    entryStart_[l] = (long long)cells_.size();
+    const auto first = items_.begin() + itemStart_[l], last = items_.begin() + itemStart_[l + 1];
+    if (!std::is_sorted(first, last, byCell)) std::stable_sort(first, last, byCell);
+    for (auto item = first; item != last; ++item) {
+      if (cells_.empty() || cells_.back() != item->cell) {
+        cells_.push_back(item->cell);
+        slotBodies_.insert(slotBodies_.end(), slots, -1);
+        slotFractions_.insert(slotFractions_.end(), slots, 0.0);
+      }
+      int* ids = &slotBodies_[slotBodies_.size() - slots];
+      double* eps = &slotFractions_[slotFractions_.size() - slots];
       int target = -1;
       for (int s = 0; s < slots && target < 0; ++s)
         if (ids[s] < 0) target = s;
@@ -294,17 +301,17 @@ void SolidCoverage::merge() {
         int smallest = 0;
         for (int s = 1; s < slots; ++s)
           if (eps[s] < eps[smallest]) smallest = s;
-        if (body.fraction[e] > eps[smallest]) target = smallest;
+        if (item->fraction > eps[smallest]) target = smallest;
         ++overflow_;
       }
       if (target >= 0) {
-        ids[target] = b;
-        eps[target] = body.fraction[e];
+        ids[target] = item->body;
+        eps[target] = item->fraction;
       }
     }
   }
+  entryStart_[lines] = (long long)cells_.size();
   markBuried();
-  for (long long c : cells_) entryOfCell_[c] = -1;
 }
 
 // A cell is buried when it and its 26 neighbours are fully covered (closed
@@ -312,7 +319,7 @@ void SolidCoverage::merge() {
 // holds is fictitious and is reset to the solid's equilibrium. Otherwise
 // non-equilibrium populations would bounce for ever between the inside of
 // a body and a wall or another body it rests on, carrying momentum through
-// the contact.
+// the contact. Neighbours are found in their x-line's few sorted entries.
 void SolidCoverage::markBuried() {
   constexpr int slots = lbm::kSolidsPerCell;
   const int nx = grid_.cells[0], ny = grid_.cells[1];
@@ -348,8 +355,10 @@ void SolidCoverage::markBuried() {
               else wall = true;
             }
             if (wall) continue;
-            const int neighbour = entryOfCell_[p[0] + nx * (p[1] + (long long)ny * p[2])];
-            buried = neighbour >= 0 && full_[neighbour];
+            const long long neighbourLine = p[1] + (long long)ny * p[2], cell = p[0] + nx * neighbourLine;
+            const auto begin = cells_.begin() + entryStart_[neighbourLine], end = cells_.begin() + entryStart_[neighbourLine + 1];
+            const auto found = std::lower_bound(begin, end, cell);
+            buried = found != end && *found == cell && full_[found - cells_.begin()];
           }
       buried_[e] = buried;
     }

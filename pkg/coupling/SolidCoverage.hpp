@@ -89,8 +89,14 @@ class SolidCoverage {
   std::vector<double> slotFractions_;
   std::vector<std::uint8_t> buried_;
   std::vector<std::uint8_t> full_;  // scratch of markBuried: entry fully covered
-  std::vector<long long> lineStart_, lineOfCell_, sorted_;  // scratch of merge's sort by cell
-  std::vector<int> entryOfCell_;  // dense grid -> merged entry, -1 when none (reset after each merge)
+  struct Item {  // one body's fraction of one cell
+    long long cell;
+    int body;
+    double fraction;
+  };
+  std::vector<Item> items_;                          // scratch of merge: every body's cells, sorted by cell
+  std::vector<long long> itemStart_, cursor_;        // scratch of merge: items of x-line l from itemStart_[l]
+  std::vector<long long> entryStart_;                // entries of x-line l: entryStart_[l] .. entryStart_[l + 1] - 1
   long long overflow_ = 0, examined_ = 0;
 };
 

@@ -71,6 +71,9 @@ void bindCoupling(py::module_& m) {
         return py::array_t<long long>(py::ssize_t(s.cells().size()), s.cells().data()); })
       .def_property_readonly("bodies", [](const SolidCoverage& s) { return vectorArray(s.bodies(), lbm::kSolidsPerCell); })
       .def_property_readonly("fractions", [](const SolidCoverage& s) { return vectorArray(s.fractions(), lbm::kSolidsPerCell); })
+      .def_property_readonly("buried", [](const SolidCoverage& s) {
+        return py::array_t<std::uint8_t>(py::ssize_t(s.buried().size()), s.buried().data()); },
+        "1 for a covered cell that and whose 26 neighbours are fully covered (closed faces count as covered)")
       .def("covered_volume", &SolidCoverage::coveredVolume, py::arg("body"), "Sum of fraction x dx^3 [m^3].")
       .def("bounding_radius", &SolidCoverage::boundingRadius, py::arg("body"))
       .def_property_readonly("overflow_count", &SolidCoverage::overflowCount)
