@@ -190,7 +190,7 @@ struct PartialSaturation {
   // The line path's hook: blend the covered ones among cells x .. x + W - 1
   // of an interior line (a Pack P of W cells, collided into fOut, not yet
   // stored). `entry` walks the line's entries [entry, end) from pack to pack
-  // (packs only move on, but the last one may start further back). Lanes
+  // (every pack starts after the one before, so it only moves on). Lanes
   // below `counted` were blended by the previous pack (the packs overlap at
   // the line's end): their loads are taken once. Returns the covered lanes
   // as bits, 0 if none; blendedU is then the velocity the LES stores.
@@ -199,9 +199,8 @@ struct PartialSaturation {
                                             int counted, const P f[d3q27::Q], const P& nuT, P fOut[d3q27::Q],
                                             P blendedU[3]) const {
     constexpr int W = kLanesOf<P>;
+    static_assert(W <= 32, "the covered lanes are bits of an unsigned");
     const long long here = fluid.pull.shape.index(x, y, z);
-    const int begin = coverage.lineStart(y + (long long)fluid.pull.shape.ny * z);
-    while (entry > begin && coverage.cell(entry - 1) >= here) --entry;
     while (entry < end && coverage.cell(entry) < here) ++entry;
     if (entry == end || coverage.cell(entry) >= here + W) return 0u;
     CellCover<P> cover;

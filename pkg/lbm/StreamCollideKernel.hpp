@@ -265,7 +265,7 @@ struct StreamCollideKernel {
           stats.addMoments(here + x + l, Real(drho.v[l]), ul);
         }
         // Covered cells were sampled as the fluid left them: they take the blended state.
-        for (int l = fresh; covered >> l; ++l)
+        for (int l = fresh; covered && l < lanes; ++l)
           if (covered >> l & 1u) {
             const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
             stats.resample(here + x + l, drho.v[l], ul, dst, pull.gravity);
