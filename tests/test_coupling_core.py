@@ -8,6 +8,7 @@ import pytest
 from rockscour import _core
 from rockscour.blocks import rotation_quaternion
 from rockscour.fluid import Fluid
+from rockscour.validation import coupling_cases
 
 AXES = np.vstack([np.eye(3), -np.eye(3)])
 IDENTITY = np.array([[1.0, 0.0, 0.0, 0.0]])
@@ -208,27 +209,10 @@ def test_momentum_of_fluid_and_bodies_is_conserved(collision, les):
     """Periodic box, no gravity: a sphere and a turned block, moving and spinning,
     exchange momentum with the fluid; integrating the bodies with the returned
     force (v += F dt / m per fluid step) keeps fluid + bodies momentum to round-off."""
-    fluid = lattice_fluid((24, 20, 22), 0.8, collision=collision, les=les)
-    c = fluid.couple()
-    c.add_sphere(3.5)
-    c.add_polyhedron(AXES, [3.0, 3.0, 2.5, 2.5, 2.0, 2.0])
-    mass = np.array([2.0 * 4 / 3 * math.pi * 3.5 ** 3, 1.5 * 6 * 5 * 4])
-    x = np.array([[6.0, 10.0, 11.0], [17.0, 9.0, 12.0]])
-    q = np.vstack([IDENTITY, rotation_quaternion((1, 1, 0), 0.5)[None]])
-    v = np.array([[0.02, 0.01, -0.005], [-0.01, 0.0, 0.015]])
-    w = np.array([[0.0, 0.0, 0.004], [0.003, -0.002, 0.0]])
-    start = fluid.momentum() + mass @ v
-    for _ in range(60):
-        c.set_states(x, q, v, w)
-        c.advance(1)
-        v = v + c.forces / mass[:, None]
-        x = x + v
-    total = fluid.momentum() + mass @ v
-    moved = np.abs(mass[:, None] * v - mass[:, None] * np.array([[0.02, 0.01, -0.005], [-0.01, 0.0, 0.015]])).max()
-    drift = np.abs(total - start).max() / np.abs(start).max()
-    print(f"{collision} les={les}: momentum exchanged {moved:.3e}, relative drift {drift:.2e}")
-    assert moved > 0.05 * np.abs(start).max()  # the fluid really took momentum from the bodies
-    assert drift < 1e-11
+    result = coupling_cases.momentum_exchange(collision=collision, les=les)
+    print(f"{collision} les={les}: momentum exchanged {result['exchanged']:.3e}, relative drift {result['drift']:.2e}")
+    assert result["exchanged"] > 0.05  # the fluid really took momentum from the bodies
+    assert result["drift"] < 1e-11
 
 
 def test_statistics_taken_in_the_coupled_kernel_equal_their_own_kernel():

@@ -54,29 +54,11 @@ def test_single_precision_build_converges():
 COUPLED = r"""
 import sys
 sys.path.insert(0, sys.argv[1])
-import numpy as np
 import rockscour
-from rockscour.fluid import Fluid
+from rockscour.validation import coupling_cases
 assert rockscour.__file__.startswith(sys.argv[1]), rockscour.__file__
-AXES = np.vstack([np.eye(3), -np.eye(3)])
-fluid = Fluid((24, 20, 22), dx=1.0, nu=0.3 / 3, rho=1.0, dt=1.0)
-c = fluid.couple()
-c.add_sphere(3.5)
-c.add_polyhedron(AXES, [3.0, 3.0, 2.5, 2.5, 2.0, 2.0])
-mass = np.array([2.0 * 4 / 3 * np.pi * 3.5 ** 3, 1.5 * 6 * 5 * 4])
-x = np.array([[6.0, 10.0, 11.0], [17.0, 9.0, 12.0]])
-q = np.array([[1.0, 0, 0, 0], [np.cos(0.25), np.sin(0.25) / np.sqrt(2), np.sin(0.25) / np.sqrt(2), 0]])
-v0 = np.array([[0.02, 0.01, -0.005], [-0.01, 0.0, 0.015]])
-v, w = v0.copy(), np.array([[0.0, 0.0, 0.004], [0.003, -0.002, 0.0]])
-start = fluid.momentum() + mass @ v
-for _ in range(60):
-    c.set_states(x, q, v, w)
-    c.advance(1)
-    v = v + c.forces / mass[:, None]
-    x = x + v
-exchanged = np.abs(mass[:, None] * (v - v0)).max() / np.abs(start).max()
-drift = np.abs(fluid.momentum() + mass @ v - start).max() / np.abs(start).max()
-print(f"exchanged {exchanged:.3e} drift {drift:.3e}")
+result = coupling_cases.momentum_exchange()
+print(f"exchanged {result['exchanged']:.3e} drift {result['drift']:.3e}")
 """
 
 

@@ -19,6 +19,8 @@ the resolution, the domain, tau, steps and the wall time of the time loop.
   hydrostatic_force       body in still water with gravity: Archimedes
   fixed_block_force       irregular convex hexahedron held in a duct flow at
                           several resolutions (observed order of convergence)
+  momentum_exchange       free sphere and turned block in a periodic box, integrated
+                          with the returned forces: fluid + bodies momentum kept
 
 Symmetry planes: a free-slip face of this lattice is a specular (mirror)
 reflection half-way between the boundary cell centre and its image, so a body
@@ -33,7 +35,7 @@ import time
 import numpy as np
 
 from .. import _core
-from ..blocks import rotate
+from ..blocks import rotate, rotation_quaternion
 from ..fluid import Fluid
 
 VERBOSE = False  # print every chunk of run_to_steady (for exploring set-ups)
@@ -536,6 +538,32 @@ def fixed_block_force(resolution, reynolds=5.0, tau=0.7, collision="mrt", subsam
             "steps": run["steps"], "seconds": run["seconds"], "cells": cells,
             "cell_updates": cells * run["steps"], "chunk": chunk,
             "converged": run["converged"], "drift": run["drift"], "tail": run["tail"]}
+
+
+def momentum_exchange(steps=60, tau=0.8, **fluid_kwargs):
+    """Periodic box (24 x 20 x 22), no gravity: a sphere (R 3.5) and a turned
+    block, moving and spinning, exchange momentum with the fluid; the bodies
+    are integrated with the returned force (v += F dt / m per fluid step).
+    Returns the momentum the bodies gave the fluid and the drift of fluid +
+    bodies, both relative to the largest component of the start's momentum."""
+    fluid = Fluid((24, 20, 22), dx=1.0, nu=_nu(tau), rho=1.0, dt=1.0, **fluid_kwargs)
+    c = fluid.couple()
+    c.add_sphere(3.5)
+    c.add_polyhedron(np.vstack([np.eye(3), -np.eye(3)]), [3.0, 3.0, 2.5, 2.5, 2.0, 2.0])
+    mass = np.array([2.0 * 4 / 3 * math.pi * 3.5 ** 3, 1.5 * 6 * 5 * 4])
+    x = np.array([[6.0, 10.0, 11.0], [17.0, 9.0, 12.0]])
+    q = np.vstack([[1.0, 0.0, 0.0, 0.0], rotation_quaternion((1, 1, 0), 0.5)])
+    v0 = np.array([[0.02, 0.01, -0.005], [-0.01, 0.0, 0.015]])
+    v, w = v0.copy(), np.array([[0.0, 0.0, 0.004], [0.003, -0.002, 0.0]])
+    start = fluid.momentum() + mass @ v
+    for _ in range(steps):
+        c.set_states(x, q, v, w)
+        c.advance(1)
+        v = v + c.forces / mass[:, None]
+        x = x + v
+    scale = np.abs(start).max()
+    return {"exchanged": float(np.abs(mass[:, None] * (v - v0)).max() / scale),
+            "drift": float(np.abs(fluid.momentum() + mass @ v - start).max() / scale)}
 
 
 def observed_order(values, resolutions):
