@@ -319,13 +319,16 @@ void SolidCoverage::merge() {
 // holds is fictitious and is reset to the solid's equilibrium. Otherwise
 // non-equilibrium populations would bounce for ever between the inside of
 // a body and a wall or another body it rests on, carrying momentum through
-// the contact. Neighbours are found in their x-line's few sorted entries.
+// the contact. Found line by line from the sorted entries, no grid map:
+// first whether a cell and its two x-neighbours are full ("row full"), then
+// whether the cell is row full in its own x-line and in the 8 around it,
+// each of those walked by a cursor that only moves on as x grows.
 void SolidCoverage::markBuried() {
   constexpr int slots = lbm::kSolidsPerCell;
-  const int nx = grid_.cells[0], ny = grid_.cells[1];
-  const long long m = (long long)cells_.size();
-  const FixedDivisor perLine(nx), perPlane(ny);
+  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
+  const long long m = (long long)cells_.size(), lines = (long long)ny * nz;
   full_.resize(m);
+  rowFull_.resize(m);
   buried_.assign(m, 0);
 #pragma omp parallel if (m > 4096)
   {
@@ -336,31 +339,62 @@ void SolidCoverage::markBuried() {
         if (slotBodies_[std::size_t(e) * slots + s] >= 0) eps += slotFractions_[std::size_t(e) * slots + s];
       full_[e] = eps >= 1.0 - 1e-12;
     }
-#pragma omp for schedule(static)
-    for (long long e = 0; e < m; ++e) {
-      if (!full_[e]) continue;
-      const long long c = cells_[e];
-      const long long line = perLine.quotient(c), z = perPlane.quotient(line);
-      const int here[3] = {int(c - line * nx), int(line - z * ny), int(z)};
-      bool buried = true;
-      for (int dz = -1; dz <= 1 && buried; ++dz)
-        for (int dy = -1; dy <= 1 && buried; ++dy)
-          for (int dx = -1; dx <= 1 && buried; ++dx) {
-            int p[3] = {here[0] + dx, here[1] + dy, here[2] + dz};
-            bool wall = false;
-            for (int a = 0; a < 3; ++a) {
-              const int n = grid_.cells[a];
-              if (p[a] >= 0 && p[a] < n) continue;
-              if (grid_.periodic[a]) p[a] = (p[a] + n) % n;
-              else wall = true;
-            }
-            if (wall) continue;
-            const long long neighbourLine = p[1] + (long long)ny * p[2], cell = p[0] + nx * neighbourLine;
-            const auto begin = cells_.begin() + entryStart_[neighbourLine], end = cells_.begin() + entryStart_[neighbourLine + 1];
-            const auto found = std::lower_bound(begin, end, cell);
-            buried = found != end && *found == cell && full_[found - cells_.begin()];
+    // Row full: the cell and its x-neighbours full (beyond a closed face: covered).
+#pragma omp for schedule(dynamic, 64)
+    for (long long l = 0; l < lines; ++l) {
+      const long long begin = entryStart_[l], end = entryStart_[l + 1], base = l * nx;
+      for (long long e = begin; e < end; ++e) {
+        if (!full_[e]) {
+          rowFull_[e] = 0;
+          continue;
+        }
+        const long long x = cells_[e] - base;
+        // The x-neighbour's entry, if full: the next (or previous) entry, or
+        // across a periodic face the line's last (or first).
+        const auto fullAt = [&](long long at, long long entry) {
+          return entry >= begin && entry < end && cells_[entry] == base + at && full_[entry];
+        };
+        const bool below = x > 0 ? fullAt(x - 1, e - 1) : !grid_.periodic[0] || fullAt(nx - 1, end - 1);
+        const bool above = x < nx - 1 ? fullAt(x + 1, e + 1) : !grid_.periodic[0] || fullAt(0, begin);
+        rowFull_[e] = below && above;
+      }
+    }
+#pragma omp for schedule(dynamic, 64)
+    for (long long l = 0; l < lines; ++l) {
+      const long long begin = entryStart_[l], end = entryStart_[l + 1];
+      if (begin == end) continue;
+      const int y = int(l % ny), z = int(l / ny);
+      // The 8 x-lines around: a cursor into each, or -1 beyond a closed face (covered).
+      long long cursor[8], stop[8], base[8];
+      int around = 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy) {
+          if (!dy && !dz) continue;
+          int p[2] = {y + dy, z + dz};
+          const int n[2] = {ny, nz};
+          bool wall = false;
+          for (int a = 0; a < 2; ++a) {
+            if (p[a] >= 0 && p[a] < n[a]) continue;
+            if (grid_.periodic[a + 1]) p[a] = (p[a] + n[a]) % n[a];
+            else wall = true;
           }
-      buried_[e] = buried;
+          const long long line = p[0] + (long long)ny * p[1];
+          cursor[around] = wall ? -1 : entryStart_[line];
+          stop[around] = wall ? -1 : entryStart_[line + 1];
+          base[around] = line * nx;
+          ++around;
+        }
+      for (long long e = begin; e < end; ++e) {
+        if (!rowFull_[e]) continue;
+        const long long x = cells_[e] - l * nx;
+        bool buried = true;
+        for (int k = 0; k < 8 && buried; ++k) {
+          if (cursor[k] < 0) continue;
+          while (cursor[k] < stop[k] && cells_[cursor[k]] < base[k] + x) ++cursor[k];
+          buried = cursor[k] < stop[k] && cells_[cursor[k]] == base[k] + x && rowFull_[cursor[k]];
+        }
+        buried_[e] = buried;
+      }
     }
   }
 }

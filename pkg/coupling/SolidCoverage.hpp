@@ -88,7 +88,7 @@ class SolidCoverage {
   std::vector<int> slotBodies_;
   std::vector<double> slotFractions_;
   std::vector<std::uint8_t> buried_;
-  std::vector<std::uint8_t> full_;  // scratch of markBuried: entry fully covered
+  std::vector<std::uint8_t> full_, rowFull_;  // scratch of markBuried: entry full; it and its x-neighbours full
   struct Item {  // one body's fraction of one cell
     long long cell;
     int body;
