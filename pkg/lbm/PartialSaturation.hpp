@@ -100,6 +100,20 @@ struct CellCover {
   }
 };
 
+// What the fluid kernel computed of a cell (T = Real) or a Pack of cells
+// before the blend: the gathered populations f, their equilibrium
+// deviations feq, density deviation drho, momentum j, velocity u (half-step
+// force included) and eddy viscosity nuT.
+template <class T>
+struct FluidCellState {
+  const T* f;
+  const T* feq;
+  const T& drho;
+  const T* j;
+  const T* u;
+  const T& nuT;
+};
+
 // The Solids hook of StreamCollideKernel for moving bodies: who covers which
 // cell, the bodies' motions, the weighting and the load sums.
 template <class Real>
@@ -152,15 +166,17 @@ struct PartialSaturation {
     // The fluid kernel has just collided this cell from the same
     // populations: its result f*_fluid (and, with LES, nu_t) is read back,
     // still in cache, rather than recomputed.
-    Real f[d3q27::Q], fOut[d3q27::Q], drho, u[3], blendedU[3];
+    Real f[d3q27::Q], feq[d3q27::Q], fOut[d3q27::Q], drho, j[3], u[3], blendedU[3];
     fluid.pull.gather(x, y, z, cell, f);
+    fluid.moments(f, drho, j, u);
+    equilibriumDeviations(drho, Real(1) + drho, u[0], u[1], u[2], u[0] * u[0] + u[1] * u[1] + u[2] * u[2], feq);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) fOut[q] = fluid.dst(q, cell);
     const Real nuT = Fluid::hasLES ? fluid.les.eddyViscosity(cell) : Real(0);
     CellCover<Real> cover;
     cover.clear();
     coverLane(fluid, entry, x, y, z, cover, 0);
-    blend(fluid, f, nuT, cover, again ? 1 : 0, fOut, drho, u, blendedU);
+    blend(fluid, FluidCellState<Real>{f, feq, drho, j, u, nuT}, cover, again ? 1 : 0, fOut, blendedU);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) fluid.dst(q, cell) = fOut[q];
     if (Fluid::hasLES) fluid.storeVelocity(cell, blendedU, nuT);
@@ -196,7 +212,7 @@ struct PartialSaturation {
   // as bits, 0 if none; blendedU is then the velocity the LES stores.
   template <class Fluid, class P>
   KOKKOS_INLINE_FUNCTION unsigned blendPack(const Fluid& fluid, int x, int y, int z, int& entry, int end,
-                                            int counted, const P f[d3q27::Q], const P& nuT, P fOut[d3q27::Q],
+                                            int counted, const FluidCellState<P>& state, P fOut[d3q27::Q],
                                             P blendedU[3]) const {
     constexpr int W = kLanesOf<P>;
     static_assert(W <= 32, "the covered lanes are bits of an unsigned");
@@ -211,8 +227,7 @@ struct PartialSaturation {
       coverLane(fluid, e, x + l, y, z, cover, l);
       covered |= 1u << l;
     }
-    P drho, u[3];
-    blend(fluid, f, nuT, cover, counted, fOut, drho, u, blendedU);
+    blend(fluid, state, cover, counted, fOut, blendedU);
     return covered;
   }
 
@@ -268,18 +283,20 @@ struct PartialSaturation {
   }
 
   // The blend of a cell (T = Real) or of a Pack of cells, written once:
-  // f are the gathered populations, fOut the fluid's collision of them,
-  // replaced by the blended result; drho, u (the fluid's moments) and
-  // blendedU (u moved to the bodies' share) come back. Lanes without cover
-  // keep fOut exactly (their weights are 0, the selections below are 0/1
-  // factors). The loads of lanes l >= counted go to the bodies.
+  // `state` is what the fluid kernel computed of the cells, fOut its
+  // collision of them, replaced by the blended result; blendedU (u moved
+  // to the bodies' share) comes back. Lanes without cover keep fOut exactly
+  // (their weights are 0, the selections below are 0/1 factors). The loads
+  // of lanes l >= counted go to the bodies.
   template <class Fluid, class T>
-  KOKKOS_INLINE_FUNCTION void blend(const Fluid& fluid, const T f[d3q27::Q], const T& nuT, const CellCover<T>& cover,
-                                    int counted, T fOut[d3q27::Q], T& drho, T u[3], T blendedU[3]) const {
-    T j[3];
-    fluid.moments(f, drho, j, u);
+  KOKKOS_INLINE_FUNCTION void blend(const Fluid& fluid, const FluidCellState<T>& state, const CellCover<T>& cover,
+                                    int counted, T fOut[d3q27::Q], T blendedU[3]) const {
+    const T* f = state.f;
+    const T* u = state.u;
+    const T* j = state.j;
+    const T& drho = state.drho;
+    const T& nuT = state.nuT;
     const T rho = Real(1) + drho;
-    const T u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     // With LES the cell relaxes with the total viscosity: tau - 1/2 = 3 (nu + nu_t).
     const T relaxation = Fluid::hasLES ? tauMinusHalf + Real(3) * nuT : T(tauMinusHalf);
     const T denominator = (Real(1) - cover.eps) + relaxation;
@@ -293,9 +310,7 @@ struct PartialSaturation {
     ROCKSCOUR_UNROLL
     for (int q = 0; q < pairs; ++q) {
       const int qbar = d3q27::opposite(q);
-      T eq, eqBar;
-      equilibriumDeviationPair(q, drho, rho, dotLattice(q, u[0], u[1], u[2]), u2, eq, eqBar);
-      const T neq = f[q] - eq, neqBar = f[qbar] - eqBar;
+      const T neq = f[q] - state.feq[q], neqBar = f[qbar] - state.feq[qbar];
       reflected[q] = cover.bounceBack * neqBar + cover.aroundSolid * f[qbar] + cover.superposition * (kept * neq);
       reflected[qbar] = cover.bounceBack * neq + cover.aroundSolid * f[q] + cover.superposition * (kept * neqBar);
     }

@@ -101,10 +101,11 @@ struct StreamCollideKernel {
     for (int a = 0; a < 3; ++a) u[a] = Forcing ? j[a] * inv + Real(0.5) * pull.gravity[a] : j[a] * inv;
   }
 
+  // j and feq (the equilibrium deviations) come back too: the solids' blend
+  // of the same cells needs them (a scene without solids drops them unused).
   template <class T>
-  KOKKOS_FORCEINLINE_FUNCTION unsigned collide(const T f[d3q27::Q], const T grad[3][3],
-                                           T fOut[d3q27::Q], T& drho, T u[3], T& nuT) const {
-    T j[3];
+  KOKKOS_FORCEINLINE_FUNCTION unsigned collide(const T f[d3q27::Q], const T grad[3][3], T fOut[d3q27::Q], T& drho,
+                                               T j[3], T u[3], T feq[d3q27::Q], T& nuT) const {
     moments(f, drho, j, u);
     const T rho = Real(1) + drho;
     const Real* g = pull.gravity;
@@ -134,7 +135,7 @@ struct StreamCollideKernel {
     // f* = f - K(f - feq + S/2) + S = feq + (I - K) h + S/2, h = f - feq + S/2:
     // f is not needed again once h is formed.
     // (f - feq = g - (feq - w) in the zero-centred storage.)
-    T feq[d3q27::Q], h[d3q27::Q], halfSource[d3q27::Q];
+    T h[d3q27::Q], halfSource[d3q27::Q];
     equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
     if (Forcing) {
       guoSources(ux, uy, uz, Fx, Fy, Fz, uF, halfSource);
@@ -160,10 +161,10 @@ struct StreamCollideKernel {
   KOKKOS_INLINE_FUNCTION void updateCell(int x, int y, int z, bool sample = true) const {
     const long long cell = pull.shape.index(x, y, z);
     if (Walls && pull.kinds(cell) == SolidCell) return;
-    Real f[d3q27::Q], fOut[d3q27::Q], grad[3][3], drho, u[3], nuT;
+    Real f[d3q27::Q], fOut[d3q27::Q], feq[d3q27::Q], grad[3][3], drho, j[3], u[3], nuT;
     pull.gather(x, y, z, cell, f);
     if (LES) velocityGradient(x, y, z, grad);
-    const unsigned alarm = collide(f, grad, fOut, drho, u, nuT);
+    const unsigned alarm = collide(f, grad, fOut, drho, j, u, feq, nuT);
     if (sample && stats.active) stats.addMoments(cell, drho, u);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
@@ -224,7 +225,7 @@ struct StreamCollideKernel {
     const bool lineCovered = entry < entryEnd;
     int doneEnd = 1;  // statistics and loads are taken once per cell, also where packs overlap
     for (int x = 1; last >= 1;) {
-      Lanes f[d3q27::Q], fOut[d3q27::Q], grad[3][3], drho, u[3], nuT;
+      Lanes f[d3q27::Q], fOut[d3q27::Q], feq[d3q27::Q], grad[3][3], drho, j[3], u[3], nuT;
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
       ROCKSCOUR_UNROLL
@@ -240,12 +241,13 @@ struct StreamCollideKernel {
           grad[a][2] = invZ * (Lanes::load(v + zHi + x) - Lanes::load(v + zLo + x));
         }
       }
-      alarm |= collide(f, grad, fOut, drho, u, nuT);
+      alarm |= collide(f, grad, fOut, drho, j, u, feq, nuT);
       const int fresh = doneEnd - x > 0 ? doneEnd - x : 0;  // lanes not taken yet start here
       unsigned covered = 0u;
       Lanes blendedU[3];
       if constexpr (Solids::present)
-        if (lineCovered) covered = solids.blendPack(*this, x, y, z, entry, entryEnd, fresh, f, nuT, fOut, blendedU);
+        if (lineCovered)
+          covered = solids.blendPack(*this, x, y, z, entry, entryEnd, fresh, {f, feq, drho, j, u, nuT}, fOut, blendedU);
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
       if (stats.active) {
