@@ -29,10 +29,12 @@
 // would keep non-equilibrium populations alive for ever between a body and
 // a wall or body it touches, passing momentum through the contact.
 //
-// This is the solids hook of StreamCollideKernel (its Solids parameter):
-// once the fluid kernel has collided and stored an x-line, the line's
-// covered cells are blended in place while their populations are still in
-// cache; a scene without moving solids compiles the kernel with NoSolids.
+// This is the solids hook of StreamCollideKernel (its Solids parameter): on
+// the line path a SIMD pack's covered cells are blended between the pack's
+// collision and its store (blendPack, from the moments and equilibrium the
+// fluid kernel computed); cells the cell-by-cell path updates are blended
+// right after it (blendRange). Both call one blend, written once for a cell
+// and a pack. A scene without moving solids compiles the kernel with NoSolids.
 // (The fluid kernel flags diverged cells; the blend of finite states with
 // bounded weights stays finite.)
 #include <Kokkos_ScatterView.hpp>
