@@ -296,6 +296,19 @@ def core_module_info():
 
 # --------------------------------------------------------------------------- timing
 
+def finish_prefetch_tuning(lattice, step=None, most=64):
+    """Step a lattice whose prefetch plan is on trial (prefetch='auto', first use
+    on this CPU) until it has chosen, so no timed step runs a candidate; `step`
+    (default lattice.step(1)) advances it, e.g. a coupling's advance(1).
+    Returns the lattice's prefetch record (plan, origin, key, trials_s)."""
+    record = getattr(lattice, "prefetch", None)
+    while record is not None and record["origin"] == "tuning" and most > 0:
+        (step or (lambda: lattice.step(1)))()
+        most -= 1
+        record = lattice.prefetch
+    return record
+
+
 def time_lattice(lattice, cells, min_time=2.0, warmup=2, repeat=1, max_steps=None):
     """Warm up, then time ``repeat`` runs, each of at least min_time seconds:
     N steps (estimated from one timed step), extended in further chunks until
@@ -303,6 +316,7 @@ def time_lattice(lattice, cells, min_time=2.0, warmup=2, repeat=1, max_steps=Non
     Returns dict(steps, seconds (median run), mlups (median run), mlups_runs, mlups_best)."""
     if warmup:
         lattice.step(warmup)
+    finish_prefetch_tuning(lattice)
     t0 = time.perf_counter()
     lattice.step(1)
     t1 = time.perf_counter() - t0

@@ -58,6 +58,7 @@ def run(threads, shape, counts, windows, steps):
         c.set_states(x, q, v, w)
         c.advance(2)
         lattice = coupled.lattice
+        prefetch = common.finish_prefetch_tuning(lattice, step=lambda: c.advance(1))
         # Step pairs, plain then coupled, timed one by one; medians over the
         # pairs: a burst of machine load (CPU steal on a shared VM reached
         # 50 %) spoils a few pairs, not the whole comparison.
@@ -110,7 +111,7 @@ def run(threads, shape, counts, windows, steps):
         cpu_fluid, cpu_cover, cpu_psm, _ = medians(cpu)
         rows.append({"blocks": n, "solid_volume_fraction": volumes / np.prod(shape),
                      "covered_cells": int(c.covered_cells), "fluid_ms": 1e3 * fluid, "coverage_ms": 1e3 * cover,
-                     "psm_ms": 1e3 * psm, "share_coverage": cover / fluid, "share_psm": psm / fluid,
+                     "prefetch": prefetch, "psm_ms": 1e3 * psm, "share_coverage": cover / fluid, "share_psm": psm / fluid,
                      "share": (cover + psm) / fluid,
                      "share_pair_quartiles": [float(v) for v in np.percentile(paired, [25, 50, 75])],
                      "pairs": len(paired), "cpu_fluid_ms": 1e3 * cpu_fluid, "cpu_coverage_ms": 1e3 * cpu_cover,

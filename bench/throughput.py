@@ -131,10 +131,15 @@ def worker(a):
             u = lat.velocity()
             finite = bool(np.isfinite(u).all())
             row = {"scene": scene, "variant": variant, "threads": threads, "n": a.n, "cells": cells,
-                   "kernel": C.variant_str(lat.variant), **t, "finite": finite, "load": mon.result()}
+                   "kernel": C.variant_str(lat.variant), **t, "finite": finite, "load": mon.result(),
+                   "prefetch": getattr(lat, "prefetch", None)}
             rows.append(row)
+            plan = row["prefetch"]
             print(f"[{threads} thr] {scene:<8} {variant:<14} kernel {row['kernel']:<20} "
                   f"{t['mlups']:7.2f} MLUPS ({t['steps']} steps, {t['seconds']:.2f} s)"
+                  + (f"  prefetch {plan['plan']} ({plan['origin']}"
+                     + (", trials " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in plan["trials_s"].items())
+                        if plan["trials_s"] else "") + ")" if plan else "")
                   + (f"  [load: {C.load_caveat(row['load'])}]" if C.load_caveat(row["load"]) else ""),
                   flush=True)
             del lat, u
@@ -230,6 +235,7 @@ def main():
         ("mlups", "MLUPS", ".2f"), ("mlups_best", "best", ".2f"), ("roofline_mlups", "roof", ".1f"),
         (lambda r: 100 * r["roofline_fraction"], "%roof", ".1f"), ("speedup", "xthr1", ".2f"),
         (lambda r: r["load"]["other_cores"], "other_cores", ".2f"),
+        (lambda r: (r.get("prefetch") or {}).get("plan", ""), "prefetch", ""),
         (lambda r: r["caveat"] or ("" if r["finite"] else "NOT FINITE"), "caveat", ""),
     ], title="\nOurs (MLUPS = median run; roof = copy bandwidth / bytes per cell; "
              "other_cores = CPU used by other processes during timing)")
@@ -243,7 +249,8 @@ def main():
             variant_rows.append({**r, "build": w["build"],
                                  "pack_bytes": pack.get(r["variant"].split("+")[0]) if isinstance(pack, dict) else pack,
                                  "real_bytes": w["kokkos"].get("real_bytes"),
-                                 "prefetch_bytes": w["kokkos"].get("prefetch_bytes", 0),
+                                 "prefetch_plan": (r.get("prefetch") or {}).get(
+                                     "plan", "compiled out" if not w["kokkos"].get("prefetch_bytes", 0) else f"{w['kokkos']['prefetch_bytes']} B nta"),
                                  "ratio_to_main": r["mlups"] / main_row["mlups"],
                                  "roofline_fraction": r["mlups"] * 1e6 * w["bytes_per_cell"] / w["bandwidth_Bps"],
                                  "caveat": C.load_caveat(r["load"])})
@@ -251,11 +258,11 @@ def main():
         main_info = workers[0]["kokkos"]
         C.print_table(variant_rows, [
             ("build", "build", ""), ("pack_bytes", "pack_B", "d"), ("real_bytes", "real_B", "d"),
-            ("prefetch_bytes", "prefetch_B", "d"), ("scene", "scene", ""), ("variant", "variant", ""), ("threads", "thr", "d"),
+            ("prefetch_plan", "prefetch", ""), ("scene", "scene", ""), ("variant", "variant", ""), ("threads", "thr", "d"),
             ("mlups", "MLUPS", ".2f"), ("ratio_to_main", "x_main", ".2f"),
             (lambda r: 100 * r["roofline_fraction"], "%roof", ".1f"), ("caveat", "caveat", ""),
         ], title=f"\nVariant builds against the main build (pack {main_info.get('pack_bytes')} B, "
-                 f"real {main_info.get('real_bytes')} B, prefetch {main_info.get('prefetch_bytes', 0)} B), same run; %roof at the variant's bytes per cell")
+                 f"real {main_info.get('real_bytes')} B, prefetch compiled {main_info.get('prefetch_compiled')}), same run; %roof at the variant's bytes per cell")
 
     comparisons = []
     if peer:

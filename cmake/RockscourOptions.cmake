@@ -7,8 +7,8 @@ option(ROCKSCOUR_FORCE_BUNDLED_KOKKOS
 option(ROCKSCOUR_BUILD_TESTS "Register the pytest suite with ctest" ON)
 set(ROCKSCOUR_PACK_BYTES "auto" CACHE STRING
   "Bytes per cell pack of the CPU fluid kernels: auto (each collision model's choice for the target instruction set) or 16, 32, 64, 128 for all")
-set(ROCKSCOUR_PREFETCH_BYTES "512" CACHE STRING
-  "Software prefetch distance of the CPU fluid kernels' population streams in bytes (0 = off; pkg/common/Prefetch.hpp)")
+option(ROCKSCOUR_PREFETCH
+  "Software prefetch in the CPU fluid kernels (the plan is chosen at run time: pkg/lbm/PrefetchTuning.hpp); OFF compiles it out" ON)
 
 get_property(_rockscour_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
 if(NOT _rockscour_multi_config AND NOT CMAKE_BUILD_TYPE)

@@ -12,6 +12,11 @@ if PLUGIN not in sys.path:
 # spinning makes every (short) step many times slower. Results do not depend
 # on it. Must be set before rockscour._core starts Kokkos; the caller may override.
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+# The prefetch plans the suite's lattices tune (prefetch='auto') go to a file of
+# the run's own, not to the user's ~/.cache (subprocesses inherit it).
+if "ROCKSCOUR_TUNING_FILE" not in os.environ:
+    import tempfile
+    os.environ["ROCKSCOUR_TUNING_FILE"] = os.path.join(tempfile.mkdtemp(prefix="rockscour-tests-"), "prefetch.txt")
 
 import pytest  # noqa: E402
 

@@ -1,13 +1,16 @@
 #include "pkg/lbm/FluidLattice.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <sstream>
 #include <type_traits>
 
 #include "pkg/common/AvailableMemory.hpp"
+#include "pkg/common/Pack.hpp"
 #include "pkg/common/Require.hpp"
+#include "pkg/lbm/BgkCollision.hpp"
 #include "pkg/lbm/FluidStepLaunch.hpp"
 #include "pkg/lbm/FieldKernels.hpp"
 
@@ -41,6 +44,11 @@ FluidLattice::FluidLattice(const FluidSettings& settings) : settings_(settings) 
   Kokkos::deep_copy(firstFast_, noCell);
   classifyCells();
   variant_ = sceneVariant();
+  const bool mrt = settings_.collision == CollisionModel::MRT;
+  prefetch_ = PrefetchTuner(settings_.prefetch, 2.0 * double(rowLength) * d3q27::Q * sizeof(Real),
+                            std::string(mrt ? "mrt" : "bgk") + " | pack " +
+                                std::to_string(packBytes(mrt ? MrtSuga<Real>::packBytes : BgkCollision<Real>::packBytes)) +
+                                " B");
   updateOutletProfiles();
   if (settings_.les) allocateVelocityFields();
   initialiseUniform(1.0, {0, 0, 0});
@@ -87,6 +95,7 @@ void FluidLattice::detach(const FluidSampler* sampler) {
 
 void FluidLattice::validate() const {
   const auto& s = settings_;
+  kFluidParameters.at("prefetch").choiceIndex(s.prefetch, "prefetch");
   require(s.shape.nx >= 1 && s.shape.ny >= 1 && s.shape.nz >= 1,
           "grid shape must be at least 1 cell along every axis");
   // 2^36 cells would already need 32 TB of populations; the bound keeps
@@ -359,8 +368,12 @@ void FluidLattice::step(long long n) {
         break;
       }
     }
+    const bool trial = prefetch_.timesNextStep();  // a prefetch plan on trial: time the kernel alone
+    const auto start = std::chrono::steady_clock::now();
     if (settings_.collision == CollisionModel::MRT) launchSelected<MrtSuga<Real>>();
     else launchSelected<BgkCollision<Real>>();
+    if (trial) Kokkos::fence();
+    prefetch_.stepped(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     fusedStatistics_.active = false;
     ++steps_;
     checkAlarms();

@@ -16,6 +16,7 @@
 #include "pkg/lbm/LatticeViews.hpp"
 #include "pkg/lbm/MrtSuga.hpp"
 #include "pkg/lbm/PartialSaturation.hpp"
+#include "pkg/lbm/PrefetchTuning.hpp"
 #include "pkg/lbm/StreamCollideKernel.hpp"
 
 namespace rockscour::lbm {
@@ -56,6 +57,7 @@ struct FluidSettings {
   double densityMax = 1e3;  // density [lattice] that stops a run (DivergenceError) [-]
   SolidWeighting solidWeighting = solidWeightingNamed(kFluidParameters.at("solid_weighting").choice(0));  // moving solids' B(eps, tau)
   SolidOperator solidOperator = solidOperatorNamed(kFluidParameters.at("solid_operator").choice(0));
+  std::string prefetch = kFluidParameters.at("prefetch").choice(0);  // PrefetchTuner's setting
   Spelling spelling = Spelling::Python;  // how refusals name the parameters: as the caller spells them
 };
 
@@ -80,6 +82,8 @@ class FluidLattice {
   const FluidSettings& settings() const { return settings_; }
   const LatticeShape& shape() const { return settings_.shape; }
   long long stepCount() const { return steps_; }
+  // The software prefetch plan the kernel runs now, and how it was chosen.
+  const PrefetchTuner& prefetchTuner() const { return prefetch_; }
 
   // Cells flagged non-zero become fixed solid obstacles (x fastest order).
   void setSolidCells(const std::vector<std::uint8_t>& solid);
@@ -214,6 +218,7 @@ class FluidLattice {
   RunningStatistics fusedStatistics_;  // active only while a step's kernel takes a sample
   KernelVariant variant_;
   bool variantForced_ = false;
+  PrefetchTuner prefetch_;
   long long steps_ = 0;
 };
 

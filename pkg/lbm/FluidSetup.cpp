@@ -28,6 +28,7 @@ FluidSetup makeFluidSetup(const ParameterValues& v, const PhysicalFaces& faces) 
   s.shape.nx = cells[0], s.shape.ny = cells[1], s.shape.nz = cells[2];
   s.collision = collisionModelNamed(v.text("collision"));
   s.solidWeighting = solidWeightingNamed(v.text("solid_weighting"));
+  s.prefetch = v.text("prefetch");
   s.solidOperator = solidOperatorNamed(v.text("solid_operator"));
   s.spelling = spelling;
   s.tau = out.units.tau;

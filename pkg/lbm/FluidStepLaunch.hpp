@@ -49,6 +49,7 @@ void FluidLattice::configureFluidKernel(Kernel& k) const {
   k.speed2Warn = machWarned_ ? k.limits.speed2Max : Real(settings_.maxMach * settings_.maxMach / 3.0);
   k.firstFast = firstFast_;
   k.stats = fusedStatistics_;
+  k.prefetch = prefetch_.plan();
   if (Kernel::hasLES) {
     k.les.velocityOld = velocityOld_;
     k.les.velocityNew = velocityNew_;

@@ -186,15 +186,24 @@ struct PartialSaturation {
     if (fluid.stats.active && !again) fluid.stats.resample(cell, drho, u, fluid.dst, fluid.pull.gravity);
   }
 
+  // Whether cells first .. first + width - 1 of a line hold covered cells;
+  // moves entry past the cells before first (as blendPack does).
+  KOKKOS_FORCEINLINE_FUNCTION bool packCovered(long long first, int width, int& entry, int end) const {
+    while (entry < end && coverage.cell(entry) < first) ++entry;
+    return entry < end && coverage.cell(entry) < first + width;
+  }
+
   // The entries of line (y, z): [begin, end). Those of the line two ahead
   // are prefetched: a line's few entries are a short read at a place the
-  // hardware prefetchers cannot foresee, beside the populations' 54 streams.
-  KOKKOS_INLINE_FUNCTION void lineEntries(const LatticeShape& sh, int y, int z, int& begin, int& end) const {
+  // hardware prefetchers cannot foresee, beside the populations' 54 streams
+  // (unless the prefetch plan is off: prefetchAhead false).
+  KOKKOS_INLINE_FUNCTION void lineEntries(const LatticeShape& sh, int y, int z, int& begin, int& end,
+                                          bool prefetchAhead = true) const {
     const long long line = y + (long long)sh.ny * z;
     begin = coverage.lineStart(line);
     end = coverage.lineStart(line + 1);
     constexpr long long ahead = 2;
-    if (line + ahead + 1 < (long long)coverage.lineStart.extent(0)) {
+    if (prefetchAhead && line + ahead + 1 < (long long)coverage.lineStart.extent(0)) {
       const int from = coverage.lineStart(line + ahead), count = coverage.lineStart(line + ahead + 1) - from;
       if (count > 0) {
         prefetchSpan(&coverage.cell(from), count);

@@ -69,12 +69,22 @@ struct StreamCollideKernel {
   Kokkos::View<const std::uint8_t*, MemSpace> lineInterior;
   Solids solids;
   RunningStatistics stats;
+  StreamPrefetch prefetch;  // of the line path's streams (PrefetchTuner's plan)
 
   KOKKOS_INLINE_FUNCTION void operator()(const long long item) const {
     int x0, x1, y, z;
     pull.shape.decompose(item, x0, x1, y, z);
     if (lineWiseLoops && pull.shape.nx > 2 && (!Walls || lineInterior(item))) {
-      updateInteriorLine(y, z);  // blends its covered cells itself
+      if constexpr (Solids::present) {
+        int entry = 0, entryEnd = 0;  // the line's covered cells
+        solids.lineEntries(pull.shape, y, z, entry, entryEnd, prefetch.bytes > 0);
+        // A line without covered cells runs the same loop as a scene without
+        // solids (measured: the blending loop cost 8-10 % on uncovered lines, Intel AVX-512).
+        if (entry < entryEnd) updateInteriorLine<true>(y, z, entry, entryEnd);  // blends its covered cells itself
+        else updateInteriorLine<false>(y, z, 0, 0);
+      } else {
+        updateInteriorLine<false>(y, z, 0, 0);
+      }
     } else {
       for (int x = x0; x < x1; ++x) updateCell(x, y, z);
       if constexpr (Solids::present) solids.blendRange(*this, y, z, x0, x1);
@@ -185,33 +195,110 @@ struct StreamCollideKernel {
   static constexpr int lanes = packBytes / int(sizeof(Real)) > 0 ? packBytes / int(sizeof(Real)) : 1;
   using Lanes = Pack<Real, lanes>;
 
+  // The streams and neighbour rows of one interior line.
+  struct LineRows {
+    const Real* in[d3q27::Q];  // population q of the cell the pull reads for cell x: in[q] + x
+    Real* out[d3q27::Q];
+    long long here, yLo, yHi, zLo, zHi;  // first cells of the line and of its WALE neighbour rows
+    Real invY, invZ;
+    int y, z;
+  };
+
+  // One pack of cells x .. x + lanes - 1 of an interior line; lanes from
+  // `fresh` on have not been taken by an overlapping pack (statistics, loads).
+  // Blend: the pack holds covered cells (compiled apart, so a pack without
+  // them runs the loop of a scene without solids: measured, the blend's
+  // arrays in the same loop cost every pack of a covered line). Returns the
+  // CellAlarm bits.
+  template <bool Blend>
+  KOKKOS_FORCEINLINE_FUNCTION unsigned updatePack(const LineRows& line, int x, int fresh, int& entry,
+                                                  int entryEnd) const {
+    Lanes f[d3q27::Q], fOut[d3q27::Q], feq[d3q27::Q], grad[3][3], drho, j[3], u[3], nuT;
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(line.in[q] + x);
+    if (prefetch.bytes > 0) {
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) {
+        prefetchAhead<false>(line.in[q] + x, prefetch);
+        prefetchAhead<true>(line.out[q] + x, prefetch);
+      }
+    }
+    if (LES) {
+      for (int a = 0; a < 3; ++a) {
+        const Real* v = &les.velocityOld(a, 0);
+        grad[a][0] = Real(0.5) * (Lanes::load(v + line.here + x + 1) - Lanes::load(v + line.here + x - 1));
+        grad[a][1] = line.invY * (Lanes::load(v + line.yHi + x) - Lanes::load(v + line.yLo + x));
+        grad[a][2] = line.invZ * (Lanes::load(v + line.zHi + x) - Lanes::load(v + line.zLo + x));
+      }
+    }
+    const unsigned alarm = collide(f, grad, fOut, drho, j, u, feq, nuT);
+    unsigned covered = 0u;
+    Lanes blendedU[3];
+    if constexpr (Blend)
+      covered = solids.blendPack(*this, x, line.y, line.z, entry, entryEnd, fresh, {f, feq, drho, j, u, nuT}, fOut, blendedU);
+    ROCKSCOUR_UNROLL
+    for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(line.out[q] + x);
+    if (stats.active) {
+      if (prefetch.bytes > 0)
+        for (int k = 0; k < 4; ++k) {  // 8 more streams than the populations' 54
+          prefetchAhead<true>(&stats.mean(k, line.here + x), prefetch);
+          prefetchAhead<true>(&stats.squares(k, line.here + x), prefetch);
+        }
+      bool whole = false;  // the pack at once (the statistics are double)
+      if constexpr (std::is_same_v<Real, double>) {
+        if (fresh == 0) {
+          stats.addMoments(line.here + x, drho, u);
+          whole = true;
+        }
+      }
+      for (int l = whole ? lanes : fresh; l < lanes; ++l) {
+        const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
+        stats.addMoments(line.here + x + l, Real(drho.v[l]), ul);
+      }
+      // Covered cells were sampled as the fluid left them: they take the blended state.
+      for (int l = fresh; covered && l < lanes; ++l)
+        if (covered >> l & 1u) {
+          const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
+          stats.resample(line.here + x + l, drho.v[l], ul, dst, pull.gravity);
+        }
+    }
+    if (LES) {
+      for (int a = 0; a < 3; ++a) (covered ? blendedU[a] : u[a]).store(&les.velocityNew(a, line.here + x));
+      nuT.store(&les.eddyViscosity(line.here + x));
+    }
+    return alarm;
+  }
+
   // A line whose cells 1..nx-2 are interior: every population is a
   // unit-stride stream, updated a Pack of cells at a time; the cells left
-  // over at the ends take the general path.
-  KOKKOS_INLINE_FUNCTION void updateInteriorLine(int y, int z) const {
+  // over at the ends take the general path. Covered: the line has covered
+  // cells, entries entry..entryEnd - 1 of the coverage, walked pack by pack.
+  template <bool Covered>
+  KOKKOS_INLINE_FUNCTION void updateInteriorLine(int y, int z, int entry, const int entryEnd) const {
+    constexpr bool blends = Solids::present && Covered;
     const LatticeShape& sh = pull.shape;
     const int nx = sh.nx;
     const WrappedNeighbours<Real> n(sh, 0, y, z);
-    const Real* in[d3q27::Q];
-    Real* out[d3q27::Q];
-    const long long here = sh.index(0, y, z);
+    LineRows line;
+    line.y = y, line.z = z;
+    const long long here = line.here = sh.index(0, y, z);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) {
       const long long row = sh.index(0, n.sy[d3q27::cy(q) + 1], n.sz[d3q27::cz(q) + 1]);
-      in[q] = &pull.src(q, row) - d3q27::cx(q);
-      out[q] = &dst(q, here);
+      line.in[q] = &pull.src(q, row) - d3q27::cx(q);
+      line.out[q] = &dst(q, here);
     }
     // Velocity rows of the WALE gradient (only read with LES).
-    long long yLo = here, yHi = here, zLo = here, zHi = here;
-    Real invY = 0, invZ = 0;
+    line.yLo = line.yHi = line.zLo = line.zHi = here;
+    line.invY = line.invZ = 0;
     if (LES) {
       int lo, hi;
-      invY = neighbourCoordinates(1, y, lo, hi);
-      yLo = sh.index(0, lo, z);
-      yHi = sh.index(0, hi, z);
-      invZ = neighbourCoordinates(2, z, lo, hi);
-      zLo = sh.index(0, y, lo);
-      zHi = sh.index(0, y, hi);
+      line.invY = neighbourCoordinates(1, y, lo, hi);
+      line.yLo = sh.index(0, lo, z);
+      line.yHi = sh.index(0, hi, z);
+      line.invZ = neighbourCoordinates(2, z, lo, hi);
+      line.zLo = sh.index(0, y, lo);
+      line.zHi = sh.index(0, y, hi);
     }
     unsigned alarm = CellCalm;
     // Packs start at 1, then at cells whose index is a multiple of lanes
@@ -220,64 +307,18 @@ struct StreamCollideKernel {
     // at nx - 2: a few cells are computed twice (same inputs, same result)
     // rather than left to the slower cell-by-cell path.
     const int last = nx - 1 - lanes;
-    int entry = 0, entryEnd = 0;  // the line's covered cells, walked pack by pack
-    if constexpr (Solids::present) solids.lineEntries(sh, y, z, entry, entryEnd);
-    const bool lineCovered = entry < entryEnd;
     int doneEnd = 1;  // statistics and loads are taken once per cell, also where packs overlap
     for (int x = 1; last >= 1;) {
-      Lanes f[d3q27::Q], fOut[d3q27::Q], feq[d3q27::Q], grad[3][3], drho, j[3], u[3], nuT;
-      ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) f[q] = Lanes::load(in[q] + x);
-      ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) {
-        prefetchAhead<false>(in[q] + x);
-        prefetchAhead<true>(out[q] + x);
-      }
-      if (LES) {
-        for (int a = 0; a < 3; ++a) {
-          const Real* v = &les.velocityOld(a, 0);
-          grad[a][0] = Real(0.5) * (Lanes::load(v + here + x + 1) - Lanes::load(v + here + x - 1));
-          grad[a][1] = invY * (Lanes::load(v + yHi + x) - Lanes::load(v + yLo + x));
-          grad[a][2] = invZ * (Lanes::load(v + zHi + x) - Lanes::load(v + zLo + x));
-        }
-      }
-      alarm |= collide(f, grad, fOut, drho, j, u, feq, nuT);
       const int fresh = doneEnd - x > 0 ? doneEnd - x : 0;  // lanes not taken yet start here
-      unsigned covered = 0u;
-      Lanes blendedU[3];
-      if constexpr (Solids::present)
-        if (lineCovered)
-          covered = solids.blendPack(*this, x, y, z, entry, entryEnd, fresh, {f, feq, drho, j, u, nuT}, fOut, blendedU);
-      ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(out[q] + x);
-      if (stats.active) {
-        for (int k = 0; k < 4; ++k) {  // 8 more streams than the populations' 54
-          prefetchAhead<true>(&stats.mean(k, here + x));
-          prefetchAhead<true>(&stats.squares(k, here + x));
-        }
-        bool whole = false;  // the pack at once (the statistics are double)
-        if constexpr (std::is_same_v<Real, double>) {
-          if (fresh == 0) {
-            stats.addMoments(here + x, drho, u);
-            whole = true;
-          }
-        }
-        for (int l = whole ? lanes : fresh; l < lanes; ++l) {
-          const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
-          stats.addMoments(here + x + l, Real(drho.v[l]), ul);
-        }
-        // Covered cells were sampled as the fluid left them: they take the blended state.
-        for (int l = fresh; covered && l < lanes; ++l)
-          if (covered >> l & 1u) {
-            const Real ul[3] = {u[0].v[l], u[1].v[l], u[2].v[l]};
-            stats.resample(here + x + l, drho.v[l], ul, dst, pull.gravity);
-          }
+      if constexpr (blends) {
+        if (solids.packCovered(line.here + x, lanes, entry, entryEnd))
+          alarm |= updatePack<true>(line, x, fresh, entry, entryEnd);
+        else
+          alarm |= updatePack<false>(line, x, fresh, entry, entryEnd);
+      } else {
+        alarm |= updatePack<false>(line, x, fresh, entry, entryEnd);
       }
       doneEnd = x + lanes;
-      if (LES) {
-        for (int a = 0; a < 3; ++a) (covered ? blendedU[a] : u[a]).store(&les.velocityNew(a, here + x));
-        nuT.store(&les.eddyViscosity(here + x));
-      }
       if (x == last) break;
       const long long next = ((here + x) / lanes + 1) * lanes - here;
       x = next < last ? int(next) : last;
@@ -286,7 +327,7 @@ struct StreamCollideKernel {
       for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);
     updateCell(0, y, z);
     updateCell(nx - 1, y, z);
-    if constexpr (Solids::present) {
+    if constexpr (blends) {
       if (last < 1) solids.blendRange(*this, y, z, 1, nx - 1);
       solids.blendRange(*this, y, z, 0, 1);
       solids.blendRange(*this, y, z, nx - 1, nx);
@@ -295,7 +336,7 @@ struct StreamCollideKernel {
     // by cell to flag the exact cell.
     if (alarm != CellCalm) {
       for (int xi = 1; xi < nx - 1; ++xi) updateCell(xi, y, z, false);
-      if constexpr (Solids::present) solids.blendRange(*this, y, z, 1, nx - 1, /*again=*/true);
+      if constexpr (blends) solids.blendRange(*this, y, z, 1, nx - 1, /*again=*/true);
     }
   }
 

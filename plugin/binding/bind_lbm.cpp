@@ -151,6 +151,7 @@ void bindLbm(py::module_& m) {
       .def_readwrite("max_mach", &FluidSettings::maxMach)
       .def_readwrite("solid_weighting", &FluidSettings::solidWeighting)
       .def_readwrite("solid_operator", &FluidSettings::solidOperator)
+      .def_readwrite("prefetch", &FluidSettings::prefetch)
       .def_readwrite("mrt_rates", &FluidSettings::mrtRates)
       .def("set_face", [](FluidSettings& s, int face, const FaceRule<Real>& r) {
              if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
@@ -179,6 +180,17 @@ void bindLbm(py::module_& m) {
       .def_property_readonly("shape", [](const FluidLattice& f) {
         return std::array<int, 3>{f.shape().nx, f.shape().ny, f.shape().nz}; })
       .def_property_readonly("steps", &FluidLattice::stepCount)
+      .def_property_readonly("prefetch", [](const FluidLattice& l) {
+        const auto& t = l.prefetchTuner();
+        py::dict d;
+        d["plan"] = t.name();
+        d["origin"] = t.origin();
+        d["key"] = t.key();
+        d["trials_s"] = t.trials();
+        return d;
+      }, "The software prefetch plan the fluid kernel runs now: plan (a prefetch choice), origin ('set', "
+         "'remembered', 'tuning', 'tuned', 'untuned' or 'compiled out'), key (CPU model, threads, precision, "
+         "collision) and trials_s (fastest kernel time of each candidate [s], once tuned)")
       .def_property_readonly("settings", [](const FluidLattice& f) { return f.settings(); },
                              "A copy of the settings (changing it does not change the lattice).")
       // The GIL stays held: a lattice (and Kokkos 3.4's OpenMP back-end) must

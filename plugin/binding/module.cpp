@@ -11,6 +11,7 @@
 #include "pkg/common/Prefetch.hpp"
 #include "pkg/lbm/BgkCollision.hpp"
 #include "pkg/lbm/MrtSuga.hpp"
+#include "pkg/lbm/PrefetchTuning.hpp"
 #include "pkg/common/VtkImageSeries.hpp"
 #include "pkg/common/Real.hpp"
 #include "plugin/binding/bindings.hpp"
@@ -83,10 +84,12 @@ PYBIND11_MODULE(_core, m) {
     pack["mrt"] = rockscour::packBytes(rockscour::lbm::MrtSuga<rockscour::Real>::packBytes);
     d["pack_bytes"] = pack;
     d["vector_bytes"] = rockscour::kVectorBytes;
-    d["prefetch_bytes"] = rockscour::kPrefetchBytes;
+    d["prefetch_compiled"] = rockscour::kPrefetchCompiled;
+    d["prefetch_file"] = rockscour::lbm::PrefetchTuner::tuningFile();
     return d;
   }, "Kokkos execution space, thread count, version, floating-point size, the target's vector register, the "
-     "CPU fluid kernels' cell packs (per collision model) and their prefetch distance in bytes.");
+     "CPU fluid kernels' cell packs (per collision model), whether software prefetch is compiled in, and the "
+     "file that remembers the tuned prefetch plans.");
   m.def("copy_bandwidth", [](double bytes, int repeats) {
     const auto b = rockscour::measureCopyBandwidth(bytes, repeats);
     return b.bytesPerSecond;
