@@ -138,9 +138,10 @@ def main():
                               ("coverage_ms", "coverage [ms]", ".2f"), ("psm_ms", "PSM [ms]", ".2f"),
                               ("share", "share", ".3f"), ("cpu_share", "CPU-time share", ".3f")],
                        title="coupling cost per fluid step")
-    common.write_json("coupling_cost" + ("_quick" if args.quick else "") + f"_{args.threads}t",
-                      {"threads": args.threads, "shape": shape, "block_size_cells": 6, "rows": rows,
-                       "target": "share <= 0.20 at 100 blocks"})
+    json_path, _ = common.out_paths(f"coupling_cost_{args.threads}t", args.out, args.quick)
+    common.write_json(json_path.stem, {"threads": args.threads, "shape": shape, "block_size_cells": 6, "rows": rows,
+                                       "target": "share <= 0.15 at 100 blocks (issue 17; 0.20 in issue 5)"},
+                      json_path)
 
 
 if __name__ == "__main__":

@@ -82,6 +82,9 @@ def check_sphere_drag(r):
     assert r["u_lattice"] * math.sqrt(3) <= 0.1  # Mach
 
 
+# Long: 260-320 s on the Intel Xeon AVX-512 VM (where the suite ran 33 min);
+# the Re 10 case below keeps the duct drag in the suite.
+@pytest.mark.long
 def test_sphere_drag_schiller_naumann_re1():
     """D = 8, tau = 1 (U = 0.021), duct 12 D wide, 7 D inlet, 5 D outlet: Cd = 27.20,
     -1.4 % (+0.2 % against Clift-Grace-Weber, whose curve lies 1.6 % below
@@ -108,6 +111,7 @@ def test_sphere_drag_schiller_naumann_re10():
 RE100_SERIES = (8.0, 10.0, 12.0)
 
 
+@pytest.mark.long  # 220 s on the Intel Xeon AVX-512 VM
 def test_sphere_drag_schiller_naumann_re100_falls_with_resolution():
     """Re 100 (tau 0.512-0.518, U = 0.05), duct 6 D wide, 5 D inlet and outlet, D = 8,
     10, 12, each from the previous one's flow: Cd +10.9, +8.8, +7.4 %, falling with

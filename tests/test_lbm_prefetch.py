@@ -10,7 +10,8 @@ import pytest
 from rockscour import _core
 from rockscour.fluid import Fluid
 
-PLANS = ["off", "nta_512", "t0_256", "t0_512"]
+PLANS = ["off", "nta_512", "t0_256", "t0_512", "nta_512_nt", "t0_256_nt", "t0_512_nt"]
+TUNING_STEPS = 2 + 3 * len(PLANS)  # warm-up steps, then 3 rounds of every candidate
 INFO = _core.kokkos_info()
 # Two population arrays of 54^3 cells hold 68 MB in double (68^3 in float):
 # above the 64 MB from which 'auto' tunes.
@@ -43,13 +44,13 @@ def digest(lat):
 @pytest.mark.parametrize("walls", [False, True])
 def test_every_prefetch_plan_gives_the_same_flow_bitwise(walls, tmp_path, monkeypatch):
     # 'auto' with an empty tuning file switches plans step by step while it
-    # tunes (steps 3-14), so it also checks a plan changed within a run.
+    # tunes (steps 3 to TUNING_STEPS), so it also checks a plan changed within a run.
     monkeypatch.setenv("ROCKSCOUR_TUNING_FILE", str(tmp_path / "prefetch.txt"))
     digests = {}
     for plan in PLANS + ["auto"]:
         lat = lattice(TUNED_SHAPE, plan, walls)
         start = digest(lat)
-        lat.step(16)
+        lat.step(TUNING_STEPS + 2)
         record = lat.prefetch
         digests[plan] = digest(lat)
         assert digests[plan] != start  # the flow did evolve
@@ -68,7 +69,7 @@ def test_auto_prefetch_tunes_once_and_is_remembered(tmp_path, monkeypatch):
     lat = lattice(TUNED_SHAPE, "auto")
     lat.step(5)
     assert lat.prefetch["origin"] == "tuning"
-    lat.step(9)  # 2 warm-up steps, then 3 rounds of the 4 candidates
+    lat.step(TUNING_STEPS - 5)
     record = lat.prefetch
     print(record)
     assert record["origin"] == "tuned"
@@ -76,6 +77,7 @@ def test_auto_prefetch_tunes_once_and_is_remembered(tmp_path, monkeypatch):
     assert all(0 < t < 60 for t in record["trials_s"].values())
     assert record["plan"] == min(record["trials_s"], key=record["trials_s"].get)
     assert "threads" in record["key"] and "mrt" in record["key"] and "pack" in record["key"]
+    assert f"of {len(PLANS)} plans" in record["key"]  # a choice among fewer candidates is not reused
     lines = [l for l in path.read_text().splitlines() if not l.startswith("#")]
     assert lines == [record["key"] + "\t" + record["plan"]]
 
@@ -106,10 +108,37 @@ def test_an_unwritable_tuning_file_still_tunes_and_remembers_nothing(tmp_path, m
     blocker.write_text("")
     monkeypatch.setenv("ROCKSCOUR_TUNING_FILE", str(blocker / "prefetch.txt"))  # under a file: no folder can be made
     lat = lattice(TUNED_SHAPE, "auto")
-    lat.step(14)
+    lat.step(TUNING_STEPS)
     assert lat.prefetch["origin"] == "tuned"
     assert lattice(TUNED_SHAPE, "auto").prefetch["origin"] == "tuning"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # no temporary file left behind
+
+
+def test_streaming_stores_leave_a_coupled_flow_bitwise_the_same():
+    """The coupled kernel blends a pack's covered cells before its store: with
+    streaming stores (the '_nt' plans) the populations and the body's loads are
+    bitwise those of the plain stores, a block moving and spinning across
+    aligned and unaligned packs."""
+    normals = np.vstack([np.eye(3), -np.eye(3)]) + 0.1 * np.array([[0, 1, 0], [0, 0, 1], [1, 0, 0]] * 2)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    results = {}
+    for plan in ("off", "t0_256", "t0_256_nt", "nta_512_nt"):
+        f = Fluid((40, 24, 24), dx=1.0, nu=0.1 / 3, rho=1.0, dt=1.0, prefetch=plan)
+        c = f.couple()
+        c.add_polyhedron(normals, [3.1, 2.7, 3.4, 2.9, 3.3, 2.6])
+        loads = []
+        for step in range(12):
+            c.set_states([[9.3 + 0.4 * step, 11.6, 12.2]], [[0.98, 0.1, 0.15, 0.08]], [[0.02, 0.0, 0.0]],
+                         [[0.0, 0.004, 0.002]])
+            c.advance(1)
+            loads.append(np.concatenate([c.forces[0], c.torques[0]]))
+        assert f.lattice.prefetch["plan"] == plan
+        results[plan] = (np.ascontiguousarray(f.lattice.populations(True)).tobytes(), np.array(loads))
+    reference = results["off"]
+    assert np.abs(reference[1]).max() > 0  # the block did feel the fluid
+    for plan, (populations, loads) in results.items():
+        assert populations == reference[0], plan
+        assert np.array_equal(loads, reference[1]), plan
 
 
 def test_unknown_prefetch_plan_is_refused_naming_the_choices():

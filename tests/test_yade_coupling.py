@@ -15,7 +15,8 @@ E4_MISSED = "issue 16 target missed: E4 (Re 31.9) peaks 6.5 % slow at 10 cells p
 
 
 @pytest.mark.parametrize("case, duration", [
-    pytest.param("E1", 1.5, marks=pytest.mark.long), ("E2", 1.0), ("E3", 1.0),
+    pytest.param("E1", 1.5, marks=pytest.mark.long), ("E2", 1.0),
+    pytest.param("E3", 1.0, marks=pytest.mark.long),  # 125 s on the Intel Xeon AVX-512 VM; E2 stays in the suite
     pytest.param("E4", 1.2, marks=pytest.mark.long)])
 def test_settling_sphere_terminal_velocity_ten_cate(case, duration, tmp_path):
     """Terminal velocity of the settling sphere within 5% of Ten Cate et al. 2002

@@ -7,17 +7,11 @@
 #include <Kokkos_Core.hpp>
 
 #include "pkg/common/Math.hpp"
+#include "pkg/common/Prefetch.hpp"
+#include "pkg/common/VectorBytes.hpp"
 
 namespace rockscour {
 
-// Bytes of the target's widest vector register (-march decides, at compile time).
-#if defined(__AVX512F__)
-inline constexpr int kVectorBytes = 64;
-#elif defined(__AVX__)
-inline constexpr int kVectorBytes = 32;
-#else
-inline constexpr int kVectorBytes = 16;
-#endif
 
 // Bytes of one cell pack of a kernel whose own choice is `preferred` (each
 // collision model declares its packBytes, measured per instruction set:
@@ -90,6 +84,13 @@ struct Pack {
     } else {
       for (int l = 0; l < W; ++l) p[l] = v[l];
     }
+  }
+  // store(p) bypassing the caches where the target can (storeStreaming).
+  KOKKOS_FORCEINLINE_FUNCTION void storeStreaming(Real* p) const {
+    if constexpr (native) {
+      if (rockscour::storeStreaming<int(sizeof(v))>(p, &v)) return;
+    }
+    store(p);
   }
 #define ROCKSCOUR_PACK_ASSIGN(op)                                              \
   KOKKOS_FORCEINLINE_FUNCTION Pack& operator op(const Pack& o) {               \

@@ -9,3 +9,13 @@
 #else
 #define ROCKSCOUR_UNROLL
 #endif
+
+// Keeps a rarely taken, register-hungry branch out of its caller's loop, so
+// the loop's common path is allocated as if the branch were not there.
+#if defined(__CUDA_ARCH__)
+#define ROCKSCOUR_NOINLINE __noinline__
+#elif defined(__GNUC__) || defined(__clang__)
+#define ROCKSCOUR_NOINLINE __attribute__((noinline))
+#else
+#define ROCKSCOUR_NOINLINE
+#endif

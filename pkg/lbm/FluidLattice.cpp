@@ -321,21 +321,22 @@ void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Re
   VectorFieldView<Real> uView("u0", 3, n);
   auto rhoHost = Kokkos::create_mirror_view(rhoView);
   auto uHost = Kokkos::create_mirror_view(uView);
+  // The messages are built only for a cell that fails (building them for
+  // every cell cost more than the initialisation itself).
   for (long long i = 0; i < n; ++i) {
-    require(std::isfinite(rho[i]) && rho[i] > 0, "initial density must be finite and > 0 (cell " +
-                                                     std::to_string(i) + ")");
+    if (!(std::isfinite(rho[i]) && rho[i] > 0))
+      require(false, "initial density must be finite and > 0 (cell " + std::to_string(i) + ")");
     rhoHost(i) = rho[i];
     double u2 = 0;
     for (int a = 0; a < 3; ++a) {
       const Real v = solidHost_[i] ? Real(0) : velocity[a * n + i];
-      require(std::isfinite(v), "initial velocity must be finite (cell " + std::to_string(i) + ")");
+      if (!std::isfinite(v)) require(false, "initial velocity must be finite (cell " + std::to_string(i) + ")");
       uHost(a, i) = v;
       u2 += double(v) * v;
     }
-    require(std::sqrt(3 * u2) <= settings_.maxMach,
-            "initial velocity in cell " + std::to_string(i) + " has lattice Mach " +
-                std::to_string(std::sqrt(3 * u2)) + " > max_mach = " +
-                std::to_string(settings_.maxMach));
+    if (!(std::sqrt(3 * u2) <= settings_.maxMach))
+      require(false, "initial velocity in cell " + std::to_string(i) + " has lattice Mach " +
+                         std::to_string(std::sqrt(3 * u2)) + " > max_mach = " + std::to_string(settings_.maxMach));
   }
   Kokkos::deep_copy(rhoView, rhoHost);
   Kokkos::deep_copy(uView, uHost);
@@ -529,28 +530,46 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
   const long long lines = (long long)shape().ny * shape().nz;
   require(lines < INT_MAX, "moving solids need a grid of fewer than 2^31 x-lines (ny nz)");
   const long long nx = shape().nx;
-  // One pass checks the entries and finds where each x-line's entries
-  // start (the fluid kernel blends a line's covered cells after the line).
-  // (messages built only on failure: this loop runs over every covered cell each step)
+  // One pass checks the entries without a branch per value (this runs over
+  // every covered cell each step; the check with its branches and the copy
+  // below took 1.6 ms per step at 38 000 covered cells on 1 thread) and finds
+  // where each x-line's entries start; only if some entry is wrong a second
+  // pass finds the first one for the message. Nothing is copied before the
+  // whole coverage passed: a refused one leaves the lattice as it was.
   lineStartHost_.resize(lines + 1);
   long long line = 0, lineEnd = nx;  // the cells of line `line` lie below lineEnd
   lineStartHost_[0] = 0;
+  bool ok = true;
+  long long previous = -1;
   for (std::size_t e = 0; e < m; ++e) {
+    const long long cell = cells[e];
     // Ascending, so distinct: each covered cell is updated by one work item.
-    if (!(cells[e] >= 0 && cells[e] < n && (e == 0 || cells[e] > cells[e - 1])))
-      require(false, "covered cells must be distinct grid cells in ascending order (entry " + std::to_string(e) +
-                         ", cell " + std::to_string(cells[e]) + ", grid of " + std::to_string(n) + " cells)");
-    for (; cells[e] >= lineEnd; lineEnd += nx) lineStartHost_[++line] = int(e);
-    for (int s = 0; s < kSolidsPerCell; ++s) {
-      const int b = bodies[e * kSolidsPerCell + s];
-      const double eps = fractions[e * kSolidsPerCell + s];
-      if (!(b >= -1 && b < bodyCount))
-        require(false, "covering body " + std::to_string(b) + " of cell " + std::to_string(cells[e]) +
-                           " is not in 0.." + std::to_string(bodyCount - 1));
-      if (!(std::isfinite(eps) && eps >= 0 && eps <= 1))
-        require(false, "solid fraction " + std::to_string(eps) + " of cell " + std::to_string(cells[e]) +
-                           " must lie in [0, 1]");
+    ok &= (cell > previous) & (cell < n);
+    previous = cell;
+    if (!ok) break;  // the line search below needs ascending cells
+    for (; cell >= lineEnd; lineEnd += nx) lineStartHost_[++line] = int(e);
+  }
+  bool slotsOk = true;
+  for (std::size_t k = 0; k < m * kSolidsPerCell; ++k)  // NaN fails both fraction tests
+    slotsOk &= (bodies[k] >= -1) & (bodies[k] < bodyCount) & (fractions[k] >= Real(0)) & (fractions[k] <= Real(1));
+  ok &= slotsOk;
+  if (!ok) {
+    for (std::size_t e = 0; e < m; ++e) {
+      if (!(cells[e] >= 0 && cells[e] < n && (e == 0 || cells[e] > cells[e - 1])))
+        require(false, "covered cells must be distinct grid cells in ascending order (entry " + std::to_string(e) +
+                           ", cell " + std::to_string(cells[e]) + ", grid of " + std::to_string(n) + " cells)");
+      for (int s = 0; s < kSolidsPerCell; ++s) {
+        const int b = bodies[e * kSolidsPerCell + s];
+        const double eps = fractions[e * kSolidsPerCell + s];
+        if (!(b >= -1 && b < bodyCount))
+          require(false, "covering body " + std::to_string(b) + " of cell " + std::to_string(cells[e]) +
+                             " is not in 0.." + std::to_string(bodyCount - 1));
+        if (!(std::isfinite(eps) && eps >= 0 && eps <= 1))
+          require(false, "solid fraction " + std::to_string(eps) + " of cell " + std::to_string(cells[e]) +
+                             " must lie in [0, 1]");
+      }
     }
+    require(false, "solid coverage refused");  // not reached: the scan above names the entry
   }
   while (line < lines) lineStartHost_[++line] = int(m);
   // Kept between calls and grown by half when short: a moving scene re-covers

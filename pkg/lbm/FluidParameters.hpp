@@ -72,13 +72,14 @@ inline constexpr Parameter kFluidParameterList[] = {
                         "equilibrium in partly covered cells: a fixed body's drag independent of tau within 2.5 % at "
                         "8 cells per diameter, but a settling sphere 6 % slow, docs/validation.md) or "
                         "'superposition' (feq(u_s) plus the fluid's relaxed non-equilibrium part)"),
-    Parameter::choiceOf("prefetch", "auto|off|nta_512|t0_256|t0_512",
+    Parameter::choiceOf("prefetch", "auto|off|nta_512|t0_256|t0_512|nta_512_nt|t0_256_nt|t0_512_nt",
                         "software prefetch of the CPU fluid kernel's streams (a hint: results do not change): "
                         "'auto' times the candidates on the first steps of a grid too large for the caches and "
                         "keeps the fastest, remembered per CPU model, threads, precision and collision model in "
                         "$ROCKSCOUR_TUNING_FILE (default $XDG_CACHE_HOME or ~/.cache, rockscour/prefetch.txt); "
                         "or one plan: 'off', "
-                        "'nta_512' (non-temporal, 512 B ahead), 't0_256', 't0_512' (into every cache level)"),
+                        "'nta_512' (non-temporal, 512 B ahead), 't0_256', 't0_512' (into every cache level); "
+                        "'_nt': the same, with streaming (non-temporal) stores of the aligned packs"),
 };
 inline constexpr ParameterTable kFluidParameters{"fluid", kFluidParameterList};
 

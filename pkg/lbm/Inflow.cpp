@@ -68,7 +68,7 @@ void InflowDrivers::set(int face, const LatticeShape& shape, const std::vector<d
     double u2 = 0;
     for (int a = 0; a < 3; ++a) {
       const double v = velocity[3 * c + a];
-      require(std::isfinite(v), where + ": profile value of face cell " + std::to_string(c) + " is not finite");
+      if (!std::isfinite(v)) require(false, where + ": profile value of face cell " + std::to_string(c) + " is not finite");
       u2 += v * v;
     }
     if (inside[c]) {

@@ -103,8 +103,10 @@ PrefetchTuner::PrefetchTuner(const std::string& setting, double populationBytes,
     return;
   }
   std::ostringstream key;
+  // The candidates are part of the key: a choice made among fewer plans (an
+  // older version) is not reused, the grid tunes again among all of them.
   key << cpuModel() << " | threads " << Kokkos::DefaultExecutionSpace::concurrency() << " | real "
-      << sizeof(Real) << " B | " << kernel;
+      << sizeof(Real) << " B | " << kernel << " | of " << kPrefetchChoiceCount << " plans";
   key_ = key.str();
   {
     std::lock_guard<std::mutex> lock(fileMutex());

@@ -20,11 +20,15 @@ struct PrefetchChoice {
 };
 
 // The candidates, in the order of the `prefetch` parameter's choices after 'auto'.
+// "_nt": the same read prefetch, and streaming stores instead of the write prefetch.
 inline constexpr PrefetchChoice kPrefetchChoices[] = {
-    {"off", {0, false}},
-    {"nta_512", {512, false}},  // non-temporal, 512 B ahead: AMD EPYC's best (docs/benchmarks.md)
-    {"t0_256", {256, true}},
-    {"t0_512", {512, true}},    // into every cache level: Intel Xeon AVX-512's best
+    {"off", {0, false, false}},
+    {"nta_512", {512, false, false}},  // non-temporal, 512 B ahead: AMD EPYC's best (docs/benchmarks.md)
+    {"t0_256", {256, true, false}},
+    {"t0_512", {512, true, false}},    // into every cache level: better on an Intel Xeon AVX-512
+    {"nta_512_nt", {512, false, true}},
+    {"t0_256_nt", {256, true, true}},
+    {"t0_512_nt", {512, true, true}},
 };
 inline constexpr int kPrefetchChoiceCount = int(sizeof(kPrefetchChoices) / sizeof(kPrefetchChoices[0]));
 // The plan of a lattice that is not tuned (small, or prefetch compiled out: then 'off').

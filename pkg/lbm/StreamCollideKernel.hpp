@@ -220,7 +220,7 @@ struct StreamCollideKernel {
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) {
         prefetchAhead<false>(line.in[q] + x, prefetch);
-        prefetchAhead<true>(line.out[q] + x, prefetch);
+        if (!prefetch.streamStores) prefetchAhead<true>(line.out[q] + x, prefetch);
       }
     }
     if (LES) {
@@ -236,8 +236,15 @@ struct StreamCollideKernel {
     Lanes blendedU[3];
     if constexpr (Blend)
       covered = solids.blendPack(*this, x, line.y, line.z, entry, entryEnd, fresh, {f, feq, drho, j, u, nuT}, fOut, blendedU);
+    // A pack at an aligned cell is one whole vector: with streaming stores
+    // (the plan's choice) it bypasses the caches, and its line is not read
+    // from memory first (write-allocate), a third of the traffic.
+    const bool streamed = prefetch.streamStores && (line.here + x) % lanes == 0;
     ROCKSCOUR_UNROLL
-    for (int q = 0; q < d3q27::Q; ++q) fOut[q].store(line.out[q] + x);
+    for (int q = 0; q < d3q27::Q; ++q) {
+      if (streamed) fOut[q].storeStreaming(line.out[q] + x);
+      else fOut[q].store(line.out[q] + x);
+    }
     if (stats.active) {
       if (prefetch.bytes > 0)
         for (int k = 0; k < 4; ++k) {  // 8 more streams than the populations' 54
@@ -267,6 +274,13 @@ struct StreamCollideKernel {
       nuT.store(&les.eddyViscosity(line.here + x));
     }
     return alarm;
+  }
+
+  // A pack with covered cells, out of line (ROCKSCOUR_NOINLINE): inlined,
+  // the blend's arrays made the covered line's loop slower for every pack.
+  ROCKSCOUR_NOINLINE KOKKOS_FUNCTION unsigned updateCoveredPack(const LineRows& line, int x, int fresh, int& entry,
+                                                               int entryEnd) const {
+    return updatePack<true>(line, x, fresh, entry, entryEnd);
   }
 
   // A line whose cells 1..nx-2 are interior: every population is a
@@ -312,7 +326,7 @@ struct StreamCollideKernel {
       const int fresh = doneEnd - x > 0 ? doneEnd - x : 0;  // lanes not taken yet start here
       if constexpr (blends) {
         if (solids.packCovered(line.here + x, lanes, entry, entryEnd))
-          alarm |= updatePack<true>(line, x, fresh, entry, entryEnd);
+          alarm |= updateCoveredPack(line, x, fresh, entry, entryEnd);
         else
           alarm |= updatePack<false>(line, x, fresh, entry, entryEnd);
       } else {
@@ -323,6 +337,7 @@ struct StreamCollideKernel {
       const long long next = ((here + x) / lanes + 1) * lanes - here;
       x = next < last ? int(next) : last;
     }
+    if (prefetch.streamStores) streamingStoresDone();  // ordered before the next line's (and step's) reads
     if (last < 1)  // line shorter than a pack
       for (int x = 1; x < nx - 1; ++x) updateCell(x, y, z);
     updateCell(0, y, z);
