@@ -94,7 +94,9 @@ def test_superposed_pressure_is_hydrostatic_and_periodic_gravity_still_drives():
 
 # --------------------------------------------------------------------------- d
 
-@pytest.mark.parametrize("diameter,taus,bound", [(8.0, (0.55, 0.7, 1.0), 0.04), (12.0, (0.6, 1.0), 0.02)])
+@pytest.mark.parametrize("diameter,taus,bound", [
+    (8.0, (0.55, 0.7, 1.0), 0.04),
+    pytest.param(12.0, (0.6, 1.0), 0.02, marks=pytest.mark.long)])  # 90 s on the Intel Xeon AVX-512 VM
 def test_sphere_array_drag_independent_of_tau(diameter, taus, bound):
     """solid_operator = 'solid_bounce_back': K against Sangani & Acrivos (c = 0.0335)
     +2.40, +1.66, +0.18, -0.73 % at tau 0.55, 0.6, 0.8, 1.0 (D = 8); +2.13, +1.68,

@@ -82,8 +82,9 @@ def check_sphere_drag(r):
     assert r["u_lattice"] * math.sqrt(3) <= 0.1  # Mach
 
 
-# Long: 260-320 s on the Intel Xeon AVX-512 VM (where the suite ran 33 min);
-# the Re 10 case below keeps the duct drag in the suite.
+# Long: 260-320 s on the Intel Xeon AVX-512 VM (where the suite ran 26-40 min);
+# the sphere arrays (test_coupling_hydrostatics.py, the Stokes array below) and
+# ten Cate E2 keep drag in the suite.
 @pytest.mark.long
 def test_sphere_drag_schiller_naumann_re1():
     """D = 8, tau = 1 (U = 0.021), duct 12 D wide, 7 D inlet, 5 D outlet: Cd = 27.20,
@@ -99,6 +100,7 @@ def test_sphere_drag_schiller_naumann_re1():
     assert abs(r["error"]) < 0.05
 
 
+@pytest.mark.long  # 122 s on the Intel Xeon AVX-512 VM
 def test_sphere_drag_schiller_naumann_re10():
     """D = 8, tau 0.62, duct 12 D wide: Cd +3.2 % (+0.6 % against Clift-Grace-Weber).
     Confinement adds ~+1 % (a 16 D wide duct gives -0.35 %, a 10 D long inlet
@@ -194,6 +196,7 @@ def test_drag_correlations_reduce_to_the_sphere():
 BLOCK_RESOLUTIONS = (6, 8, 10)
 
 
+@pytest.mark.long  # 100 s on the Intel Xeon AVX-512 VM
 def test_fixed_block_force_converges():
     """Irregular hexahedron of volume a^3, a = 6, 8, 10 cells, in a square duct
     3.5 a wide (free-slip walls), Re = U a / nu = 5, tau = 0.7 at every resolution

@@ -64,7 +64,10 @@ def test_ctrl_c_stops_a_long_run_after_a_whole_step(what):
     """SIGINT 1 s into a run of 10**12 fluid steps or 10**9 block steps: it
     stops within seconds, raising KeyboardInterrupt, at a whole step: going on
     50 steps gives bitwise what a run of as many steps straight through gives."""
-    code = f"import sys; sys.path.insert(0, {PLUGIN!r})\nimport numpy as np\n" + CHILD[what]
+    # A suite started in the background (`cmd &` in a script) ignores SIGINT,
+    # and a child inherits that: the child takes Python's own handler back.
+    code = (f"import signal, sys; sys.path.insert(0, {PLUGIN!r})\n"
+            "signal.signal(signal.SIGINT, signal.default_int_handler)\nimport numpy as np\n" + CHILD[what])
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env=dict(os.environ, OMP_NUM_THREADS="1"))
     try:
