@@ -321,8 +321,9 @@ void FluidLattice::initialise(const std::vector<Real>& rho, const std::vector<Re
   VectorFieldView<Real> uView("u0", 3, n);
   auto rhoHost = Kokkos::create_mirror_view(rhoView);
   auto uHost = Kokkos::create_mirror_view(uView);
-  // The messages are built only for a cell that fails (building them for
-  // every cell cost more than the initialisation itself).
+  // The messages are built only for a cell that fails (built for every cell,
+  // five per cell, they took about 5 % of a 40-step coupled run's samples at
+  // 128 x 128 x 64 in perf).
   for (long long i = 0; i < n; ++i) {
     if (!(std::isfinite(rho[i]) && rho[i] > 0))
       require(false, "initial density must be finite and > 0 (cell " + std::to_string(i) + ")");
