@@ -34,6 +34,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -70,11 +71,17 @@ def parse_args():
     peer.add_argument("--peer", dest="peer", action="store_true", default=None,
                       help="run the lbmpy peer (needs build/bench-venv: bash scripts/bench_env.sh)")
     peer.add_argument("--no-peer", dest="peer", action="store_false", help="skip the lbmpy peer")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="rounds of (ours, lbmpy) per thread count, taking turns; the ratio reported is the "
+                        "median of the rounds' ratios, so a machine whose speed drifts between processes "
+                        "shows it as a spread (default 1)")
     C.add_common_args(p, threads_default=False)
     a = p.parse_args()
     a.n = a.n or (48 if a.quick else 128)
     a.min_time = a.min_time or (0.4 if a.quick else 2.0)
     a.repeat = a.repeat or (1 if a.quick else 3)
+    if a.rounds < 1:
+        p.error(f"--rounds must be >= 1 (got {a.rounds})")
     a.bw_bytes = a.bw_bytes or (128e6 if a.quick else 512e6)
     a.threads_list = C.thread_counts(a.threads_list)
     a.builds = [b.strip() for b in a.builds.split(",") if b.strip()]
@@ -193,34 +200,44 @@ def main():
     print(f"throughput: n={a.n} ({a.n ** 3} cells, {lattice_bytes / 1e6:.0f} MB of populations), "
           f"threads {a.threads_list}, >= {a.min_time} s x {a.repeat} per variant, "
           f"peer {'on' if peer else 'off'}", flush=True)
+    # peers[t][k]: lbmpy's results in round k (ours in workers with "round" k, run just before)
     workers, peers, peer_errors, variant_workers = [], {}, {}, []
     for t in a.threads_list:
-        workers.append(C.run_worker(__file__, fwd, t))
-        for b in a.builds:
-            print(f"[{t} thr] variant build {b}:", flush=True)
-            variant_workers.append({**C.run_worker(__file__, fwd, t, build=b), "build": b})
-        if peer:
-            peers[t], err = run_peer(a, t)
-            if err:
-                peer_errors[t] = err
-                print(f"[{t} thr] lbmpy peer FAILED: {err}", flush=True)
+        peers[t] = []
+        for rnd in range(a.rounds):
+            if a.rounds > 1:
+                print(f"[{t} thr] round {rnd + 1} of {a.rounds}", flush=True)
+            w = C.run_worker(__file__, fwd, t)
+            for r in w["rows"]:
+                r["round"] = rnd
+            workers.append({**w, "round": rnd})
+            if rnd == 0:
+                for b in a.builds:
+                    print(f"[{t} thr] variant build {b}:", flush=True)
+                    variant_workers.append({**C.run_worker(__file__, fwd, t, build=b), "build": b})
+            if peer:
+                res, err = run_peer(a, t)
+                peers[t].append(res)
+                if err:
+                    peer_errors[t] = err
+                    print(f"[{t} thr] lbmpy peer FAILED: {err}", flush=True)
 
     rows = [r for w in workers for r in w["rows"]]
     builds = {json.dumps(w.get("core_module"), sort_keys=True) for w in workers}
     if len(builds) > 1:
         print("WARNING: the compiled module changed between thread counts (rebuilt during the run): "
               + "; ".join(sorted(builds)), flush=True)
-    roof = {w["threads"]: w["roofline_mlups"] for w in workers}
-    base = {(r["scene"], r["variant"]): r["mlups"] for r in rows if r["threads"] == min(a.threads_list)}
+    roof = {(w["threads"], w["round"]): w["roofline_mlups"] for w in workers}
+    base = {(r["scene"], r["variant"], r["round"]): r["mlups"] for r in rows if r["threads"] == min(a.threads_list)}
     for r in rows:
-        r["roofline_mlups"] = roof[r["threads"]]
-        r["roofline_fraction"] = r["mlups"] / roof[r["threads"]]
-        r["speedup"] = r["mlups"] / base[(r["scene"], r["variant"])]
+        r["roofline_mlups"] = roof[(r["threads"], r["round"])]
+        r["roofline_fraction"] = r["mlups"] / r["roofline_mlups"]
+        r["speedup"] = r["mlups"] / base[(r["scene"], r["variant"], r["round"])]
         r["caveat"] = C.load_caveat(r["load"])
 
     print()
     for w in workers:
-        print(f"{w['threads']} thread(s): copy bandwidth {w['bandwidth_Bps'] / 1e9:.2f} GB/s "
+        print((f"round {w['round'] + 1}: " if a.rounds > 1 else "") + f"{w['threads']} thread(s): copy bandwidth {w['bandwidth_Bps'] / 1e9:.2f} GB/s "
               f"(runs {', '.join(f'{b / 1e9:.2f}' for b in w['bandwidth_runs_Bps'])}) -> roofline "
               f"{w['roofline_mlups']:.2f} MLUPS at {w['bytes_per_cell']} B/cell")
     if l3 and lattice_bytes < l3:
@@ -231,6 +248,7 @@ def main():
               f"the L3 ({l3 / 1e6:.0f} MB, as reported by the (virtual) CPU)")
     C.print_table(rows, [
         ("scene", "scene", ""), ("variant", "variant", ""), ("threads", "thr", "d"),
+        *([(lambda r: r["round"] + 1, "round", "d")] if a.rounds > 1 else []),
         ("kernel", "kernel(forcing/les/walls)", ""), ("steps", "steps", "d"), ("seconds", "time_s", ".2f"),
         ("mlups", "MLUPS", ".2f"), ("mlups_best", "best", ".2f"), ("roofline_mlups", "roof", ".1f"),
         (lambda r: 100 * r["roofline_fraction"], "%roof", ".1f"), ("speedup", "xthr1", ".2f"),
@@ -243,8 +261,8 @@ def main():
     variant_rows = []
     for w in variant_workers:
         for r in w["rows"]:
-            main_row = next(m for m in rows if (m["scene"], m["variant"], m["threads"]) ==
-                            (r["scene"], r["variant"], r["threads"]))
+            main_row = next(m for m in rows if (m["scene"], m["variant"], m["threads"], m["round"]) ==
+                            (r["scene"], r["variant"], r["threads"], 0))
             pack = w["kokkos"].get("pack_bytes")
             variant_rows.append({**r, "build": w["build"],
                                  "pack_bytes": pack.get(r["variant"].split("+")[0]) if isinstance(pack, dict) else pack,
@@ -264,13 +282,14 @@ def main():
         ], title=f"\nVariant builds against the main build (pack {main_info.get('pack_bytes')} B, "
                  f"real {main_info.get('real_bytes')} B, prefetch compiled {main_info.get('prefetch_compiled')}), same run; %roof at the variant's bytes per cell")
 
-    comparisons = []
+    comparisons, ratio_summary = [], []
     if peer:
         for t in a.threads_list:
+          for rnd in range(a.rounds):
             for ours_v, theirs_m in (("bgk", "srt"), ("mrt", "mrt")):
                 mine = next((r for r in rows if r["threads"] == t and r["scene"] == "periodic"
-                             and r["variant"] == ours_v), None)
-                theirs = peers.get(t, {}).get(theirs_m)
+                             and r["variant"] == ours_v and r["round"] == rnd), None)
+                theirs = peers[t][rnd].get(theirs_m) if rnd < len(peers[t]) else None
                 if mine is None:
                     continue
                 caveats = ["ours: " + mine["caveat"]] if mine["caveat"] else []
@@ -283,7 +302,7 @@ def main():
                     if theirs.get("sanity") and not theirs["sanity"].get("ok"):
                         caveats.append("lbmpy sanity FAIL")
                 comparisons.append({
-                    "threads": t, "ours": ours_v, "lbmpy": theirs_m, "ours_mlups": mine["mlups"],
+                    "threads": t, "round": rnd, "ours": ours_v, "lbmpy": theirs_m, "ours_mlups": mine["mlups"],
                     "lbmpy_mlups": theirs["mlups"] if theirs else None,
                     "ratio": mine["mlups"] / theirs["mlups"] if theirs else None,
                     "lbmpy_target": theirs.get("target") if theirs else peer_errors.get(t, "missing"),
@@ -292,7 +311,8 @@ def main():
                     "lbmpy_threads_reported": theirs.get("threads") if theirs else None,
                     "caveat": "; ".join(caveats)})
         C.print_table(comparisons, [
-            ("threads", "thr", "d"), ("ours", "ours", ""), ("lbmpy", "lbmpy", ""),
+            ("threads", "thr", "d"), *([(lambda r: r["round"] + 1, "round", "d")] if a.rounds > 1 else []),
+            ("ours", "ours", ""), ("lbmpy", "lbmpy", ""),
             ("ours_mlups", "ours_MLUPS", ".2f"), ("lbmpy_mlups", "lbmpy_MLUPS", ".2f"),
             ("ratio", "ours/lbmpy", ".2f"), ("lbmpy_target", "lbmpy_target", ""),
             (lambda r: None if r["lbmpy_ghost_fraction"] is None else 100 * r["lbmpy_ghost_fraction"],
@@ -300,6 +320,19 @@ def main():
         ], title=f"\nPeer: lbmpy, periodic {a.n}^3 box, same thread count, run right after ours "
                  "(lbmpy MRT = its orthogonal moment set with non-shear rates 1; ours = Suga MRT; "
                  "lbmpy times its periodic ghost-layer copy too)")
+        for t in a.threads_list:
+            for ours_v, theirs_m in (("bgk", "srt"), ("mrt", "mrt")):
+                ratios = [c["ratio"] for c in comparisons
+                          if c["threads"] == t and c["ours"] == ours_v and c["ratio"] is not None]
+                if ratios:
+                    ratio_summary.append({"threads": t, "ours": ours_v, "lbmpy": theirs_m, "rounds": len(ratios),
+                                          "ratio_median": statistics.median(ratios),
+                                          "ratio_min": min(ratios), "ratio_max": max(ratios)})
+        if a.rounds > 1:
+            C.print_table(ratio_summary, [
+                ("threads", "thr", "d"), ("ours", "ours", ""), ("lbmpy", "lbmpy", ""), ("rounds", "rounds", "d"),
+                ("ratio_median", "median ours/lbmpy", ".2f"), ("ratio_min", "min", ".2f"),
+                ("ratio_max", "max", ".2f")], title="\nRatios over the rounds (each round: ours, then lbmpy)")
     if any(r["caveat"] for r in rows) or any(c["caveat"] for c in comparisons):
         print("\nCAVEAT: other processes competed for the CPUs during some timings (see caveat "
               "column); rerun on an idle machine for reportable numbers.")
@@ -310,11 +343,12 @@ def main():
                         "variant_workers": [{k: v for k, v in w.items() if k != "rows"} for w in variant_workers],
                         "peer": {str(t): v for t, v in peers.items()},
                         "peer_errors": {str(t): v for t, v in peer_errors.items()},
-                        "comparisons": comparisons}, json_path)
+                        "comparisons": comparisons, "ratio_summary": ratio_summary}, json_path)
     plot(a, rows, roof, peers, png_path)
 
 
 def plot(a, rows, roof, peers, png_path):
+    """Bars: median over the rounds; lbmpy markers: every round."""
     plt = C.pyplot()
     fig, axes = plt.subplots(1, len(a.scenes), figsize=(5.5 * len(a.scenes), 4.2), squeeze=False)
     width = 0.8 / len(a.threads_list)
@@ -322,17 +356,19 @@ def plot(a, rows, roof, peers, png_path):
     for ax, scene in zip(axes[0], a.scenes):
         for k, t in enumerate(a.threads_list):
             xs = [i + (k - (len(a.threads_list) - 1) / 2) * width for i in range(len(a.variants))]
-            ys = [next((r["mlups"] for r in rows if r["scene"] == scene and r["variant"] == v
-                        and r["threads"] == t), math.nan) for v in a.variants]
+            ys = [statistics.median([r["mlups"] for r in rows if r["scene"] == scene and r["variant"] == v
+                                     and r["threads"] == t] or [math.nan]) for v in a.variants]
+            roof_t = statistics.median([v for (tt, _), v in roof.items() if tt == t])
             ax.bar(xs, ys, width, color=colors[k % len(colors)], label=f"{t} thread(s)")
-            ax.axhline(roof[t], color=colors[k % len(colors)], ls="--", lw=1,
-                       label=f"roofline {t} thr ({roof[t]:.0f})")
-            if scene == "periodic" and peers.get(t):
+            ax.axhline(roof_t, color=colors[k % len(colors)], ls="--", lw=1,
+                       label=f"roofline {t} thr ({roof_t:.0f})")
+            if scene == "periodic":
                 for v, m in (("bgk", "srt"), ("mrt", "mrt")):
-                    if v in a.variants and m in peers[t]:
-                        i = a.variants.index(v)
-                        ax.plot(xs[i], peers[t][m]["mlups"], marker="D", color="k", ms=6,
-                                ls="none", label="lbmpy" if (k == 0 and v == "bgk") else None)
+                    for rnd, res in enumerate(peers.get(t, [])):
+                        if v in a.variants and m in res:
+                            i = a.variants.index(v)
+                            ax.plot(xs[i], res[m]["mlups"], marker="D", color="k", ms=6, ls="none",
+                                    label="lbmpy" if (k == 0 and v == "bgk" and rnd == 0) else None)
         ax.set_xticks(range(len(a.variants)))
         ax.set_xticklabels(a.variants, rotation=15)
         ax.set_ylabel("MLUPS")

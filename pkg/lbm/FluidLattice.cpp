@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 #include <type_traits>
 
 #include "pkg/common/AvailableMemory.hpp"
+#include "pkg/common/HugePages.hpp"
 #include "pkg/common/Pack.hpp"
 #include "pkg/common/Require.hpp"
 #include "pkg/lbm/BgkCollision.hpp"
@@ -28,14 +30,24 @@ auto toHost(const View& v) {
   return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
 }
 
+// Populations in host memory ask for huge pages (pkg/common/HugePages.hpp)
+// before their first touch, which is the zero fill here.
+PopulationView<Real> allocatePopulations(const std::string& label, long long rowLength) {
+  PopulationView<Real> f(Kokkos::view_alloc(label, Kokkos::WithoutInitializing), d3q27::Q, rowLength);
+  if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible)
+    if (!std::getenv("ROCKSCOUR_AB_NOHUGE")) adviseHugePages(f.data(), f.span() * sizeof(Real));
+  Kokkos::deep_copy(f, Real(0));
+  return f;
+}
+
 }  // namespace
 
 FluidLattice::FluidLattice(const FluidSettings& settings) : settings_(settings) {
   validate();
   const long long n = settings_.shape.cells();
   const long long rowLength = populationRowLength(n, int(sizeof(Real)));
-  fSrc_ = PopulationView<Real>("f_src", d3q27::Q, rowLength);
-  fDst_ = PopulationView<Real>("f_dst", d3q27::Q, rowLength);
+  fSrc_ = allocatePopulations("f_src", rowLength);
+  fDst_ = allocatePopulations("f_dst", rowLength);
   kinds_ = CellKindView("cell_kinds", n);
   solidHost_.assign(n, 0);
   firstDiverged_ = CellIndexFlag("first_diverged");
