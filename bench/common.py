@@ -17,6 +17,7 @@ import math
 import os
 import platform
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -147,6 +148,79 @@ def run_json_command(cmd, threads, json_path, timeout=None):
             return json.load(f), None
     except (OSError, ValueError) as e:
         return None, f"no JSON output: {e}"
+
+
+class TurnServer:
+    """A benchmark process that steps its own lattice on request, so that two codes can
+    take turns in short bursts and see the same machine speed (on a shared VM it drifts
+    by 2x within seconds: whole runs one after the other compare the moments, not the codes).
+
+    Protocol (stdout lines starting with "TURN "; the rest passes through):
+    the process prints "TURN READY <json>" when warmed up, answers each stdin line
+    "run K" with "TURN <seconds>" for K steps, and "quit" with "TURN DONE <json>"."""
+
+    def __init__(self, cmd, threads, name, build=None, timeout=1800):
+        env = thread_env(threads)
+        env.pop(VARIANT_BUILD_ENV, None)
+        if build:
+            env[VARIANT_BUILD_ENV] = build
+        self.name, self.timeout = name, timeout
+        sys.stdout.flush()
+        self.proc = subprocess.Popen([str(c) for c in cmd], env=env, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, bufsize=1)
+        self.ready = json.loads(self._reply("READY "))
+
+    def _reply(self, prefix):
+        for line in self.proc.stdout:
+            if line.startswith("TURN " + prefix):
+                return line[len("TURN " + prefix):].strip()
+            if not line.startswith("TURN "):
+                print(f"  [{self.name}] {line}", end="", flush=True)
+        code = self.proc.wait(timeout=self.timeout)
+        raise RuntimeError(f"{self.name}: process ended (exit {code}) before 'TURN {prefix.strip()}'")
+
+    def run(self, steps):
+        """Seconds for `steps` steps, timed inside the process."""
+        self.proc.stdin.write(f"run {int(steps)}\n")
+        self.proc.stdin.flush()
+        return float(self._reply(""))
+
+    def close(self):
+        """Ends the process; returns its closing JSON."""
+        self.proc.stdin.write("quit\n")
+        self.proc.stdin.flush()
+        done = json.loads(self._reply("DONE "))
+        self.proc.wait(timeout=self.timeout)
+        return done
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def take_turns(servers, cells, turns, burst_time):
+    """Alternate bursts of each server (the order flips every turn), each burst about
+    burst_time seconds for the server's own speed (from one calibration burst).
+    Returns per server {"mlups_median", "mlups_runs"} and, for the first server against
+    each other one, the per-turn ratios of MLUPS ("ratio_median", quartiles, "ratios")."""
+    steps = {}
+    for s in servers:
+        t = s.run(2) / 2
+        steps[s.name] = max(1, round(burst_time / t))
+    mlups = {s.name: [] for s in servers}
+    for k in range(turns):
+        for s in (servers if k % 2 == 0 else servers[::-1]):
+            mlups[s.name].append(cells * steps[s.name] / s.run(steps[s.name]) / 1e6)
+    out = {s.name: {"steps_per_burst": steps[s.name], "mlups_runs": mlups[s.name],
+                    "mlups_median": statistics.median(mlups[s.name])} for s in servers}
+    first = servers[0].name
+    for s in servers[1:]:
+        ratios = [a / b for a, b in zip(mlups[first], mlups[s.name])]
+        q = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
+        out[f"{first}/{s.name}"] = {"ratios": ratios, "ratio_median": statistics.median(ratios),
+                                    "ratio_quartiles": [q[0], q[2]]}
+    return out
 
 
 # --------------------------------------------------------------------------- machine state

@@ -53,6 +53,10 @@ def parse_args():
     p.add_argument("--cold", action="store_true",
                    help="use empty, private pystencils/lbmpy caches so codegen+compile times are cold")
     p.add_argument("--json", default=None, help="write results as a JSON list to this file")
+    p.add_argument("--serve", default=None, metavar="METHOD",
+                   help="turn-taking mode for bench/throughput.py: build METHOD (srt or mrt), check it, warm "
+                        "up, print 'TURN READY <json>', then answer each stdin line 'run K' with "
+                        "'TURN <seconds>' for K steps, until 'quit' (see bench/common.py TurnServer)")
     return p.parse_args()
 
 
@@ -288,18 +292,48 @@ def sanity(method_name, func, lb_method, n):
                 energy_ratio_expected=e_expected / e0, steps=steps, n=n)
 
 
-def bench(method_name):
-    func, info = build_lb_kernel(method_name)
+def benchmark_sim(func, lb_method):
+    """The timed box: fluid at rest with a small random perturbation (values irrelevant for
+    speed, but physical, so that no denormals or NaNs appear), warmed up."""
     sim = Sim(ARGS.n)
-    lb_method = info.pop("lb_method")
     sim.attach(func, lb_method)
-    # benchmark state: fluid at rest with small random perturbation (values irrelevant for speed,
-    # but keep them physical so that no denormals/NaNs appear)
     rng = np.random.default_rng(0)
     for a in (sim.src, sim.dst):
         a[...] = 0.0
     sim.src[1:-1, 1:-1, 1:-1, :] = 1e-5 * rng.standard_normal((ARGS.n,) * 3 + (27,))
     sim.step(ARGS.warmup)
+    return sim
+
+
+def serve(method_name):
+    """Turn-taking server: the coordinator alternates bursts of ours and of this kernel, so
+    both see the same machine speed (a VM's speed can drift 2x within seconds)."""
+    func, info = build_lb_kernel(method_name)
+    lb_method = info.pop("lb_method")
+    san = sanity(method_name, func, lb_method, ARGS.sanity_n) if ARGS.sanity_n > 0 else None
+    sim = benchmark_sim(func, lb_method)
+    ready = dict(method=method_name, n=ARGS.n, threads=omp_threads(), vectorised=info["vectorised"],
+                 target=info["target"], lbmpy_version=lbmpy.__version__, pystencils_version=ps.__version__,
+                 fallback_errors=info["fallback_errors"], sanity=san)
+    sim.t_ghost = 0.0
+    print("TURN READY " + json.dumps(ready), flush=True)
+    for line in sys.stdin:
+        words = line.split()
+        if words[:1] == ["run"]:
+            t0 = time.perf_counter()
+            sim.step(int(words[1]))
+            print(f"TURN {time.perf_counter() - t0!r}", flush=True)
+        elif words[:1] == ["quit"]:
+            break
+    finite = bool(np.isfinite(sim.src[1:-1, 1:-1, 1:-1]).all())
+    print("TURN DONE " + json.dumps({"finite_after_bench": finite,
+                                     "ghost_copy_s": sim.t_ghost}), flush=True)
+
+
+def bench(method_name):
+    func, info = build_lb_kernel(method_name)
+    lb_method = info.pop("lb_method")
+    sim = benchmark_sim(func, lb_method)
     # --steps auto: each repeat runs until >= --min-time seconds have passed (at least 5 steps);
     # --steps N: each repeat runs exactly N steps
     fixed = ARGS.steps != "auto"
@@ -338,6 +372,11 @@ def bench(method_name):
 
 
 def main():
+    if ARGS.serve:
+        if ARGS.serve not in ("srt", "mrt"):
+            sys.exit(f"--serve: unknown method {ARGS.serve!r} (srt, mrt)")
+        serve(ARGS.serve)
+        return
     methods = [m.strip().lower() for m in ARGS.methods.split(",") if m.strip()]
     for m in methods:
         if m not in ("srt", "mrt"):

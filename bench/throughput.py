@@ -24,7 +24,11 @@ WALE variant also moves the velocity fields, so its true bound is lower).
 
 If build/bench-venv exists (scripts/bench_env.sh) or with --peer, the lbmpy peer
 (bench/peer_lbmpy.py, periodic box, SRT and MRT) runs at the same n and thread
-counts, one after the other (never concurrently), and ours/lbmpy ratios are printed.
+counts, taking turns with ours (never concurrently): both processes hold their
+lattice and run alternate bursts of about --burst-time s, --turns times, the order
+flipping each turn (bench/common.py take_turns). The ratio printed is the median of
+the turns' ratios, with quartiles: on a shared VM whose speed drifts by 2x within
+seconds, whole runs one after the other compared the moments, not the codes.
 
     /usr/bin/python3 bench/throughput.py            # 128^3, 1 and 2 threads, >= 2 s per variant
     /usr/bin/python3 bench/throughput.py --quick    # 48^3 smoke run (fits in cache: not a roofline test)
@@ -34,9 +38,8 @@ import argparse
 import json
 import math
 import os
-import statistics
 import sys
-import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -71,17 +74,20 @@ def parse_args():
     peer.add_argument("--peer", dest="peer", action="store_true", default=None,
                       help="run the lbmpy peer (needs build/bench-venv: bash scripts/bench_env.sh)")
     peer.add_argument("--no-peer", dest="peer", action="store_false", help="skip the lbmpy peer")
-    p.add_argument("--rounds", type=int, default=1,
-                   help="rounds of (ours, lbmpy) per thread count, taking turns; the ratio reported is the "
-                        "median of the rounds' ratios, so a machine whose speed drifts between processes "
-                        "shows it as a spread (default 1)")
+    p.add_argument("--turns", type=int, default=None,
+                   help="bursts per code in the peer comparison (default 16, quick 4)")
+    p.add_argument("--burst-time", type=float, default=None,
+                   help="seconds per burst in the peer comparison (default 0.6, quick 0.2)")
+    p.add_argument("--serve-variant", default=None, help=C.argparse_suppress())
     C.add_common_args(p, threads_default=False)
     a = p.parse_args()
     a.n = a.n or (48 if a.quick else 128)
     a.min_time = a.min_time or (0.4 if a.quick else 2.0)
     a.repeat = a.repeat or (1 if a.quick else 3)
-    if a.rounds < 1:
-        p.error(f"--rounds must be >= 1 (got {a.rounds})")
+    a.turns = a.turns or (4 if a.quick else 16)
+    a.burst_time = a.burst_time or (0.2 if a.quick else 0.6)
+    if a.turns < 2 or a.burst_time <= 0:
+        p.error(f"--turns must be >= 2 (got {a.turns}) and --burst-time > 0 (got {a.burst_time})")
     a.bw_bytes = a.bw_bytes or (128e6 if a.quick else 512e6)
     a.threads_list = C.thread_counts(a.threads_list)
     a.builds = [b.strip() for b in a.builds.split(",") if b.strip()]
@@ -156,29 +162,86 @@ def worker(a):
             "bytes_per_cell": bytes_per_cell, "roofline_mlups": bw / bytes_per_cell / 1e6, "rows": rows}
 
 
-# --------------------------------------------------------------------------- peer
+# --------------------------------------------------------------------------- peer, in turns
 
-def run_peer(a, threads):
-    """lbmpy peer at the same n and thread count; returns ({'srt': r, 'mrt': r}, error)."""
-    fd, path = tempfile.mkstemp(prefix="peer_lbmpy_", suffix=".json")
-    os.close(fd)
-    try:
-        cmd = [C.PEER_PYTHON, C.BENCH / "peer_lbmpy.py", "--n", a.n, "--methods", "srt,mrt",
-               "--min-time", a.min_time, "--repeat", a.repeat, "--json", path]
-        if a.quick:
-            cmd += ["--sanity-n", "16"]
-        print(f"[{threads} thr] lbmpy peer: {' '.join(map(str, cmd[1:]))}", flush=True)
-        with C.LoadMonitor(threads, children=True) as mon:
-            res, err = C.run_json_command(cmd, threads, path, timeout=1800)
+def serve(a):
+    """Ours as a TurnServer (bench/common.py): the periodic box of --serve-variant."""
+    import numpy as np
+    core = C.core()
+    lat = make_lattice(core, "periodic", a.serve_variant, a.n, a.tau, a.gravity)
+    lat.step(2)
+    while (getattr(lat, "prefetch", None) or {}).get("origin") in ("untuned", "tuning"):
+        lat.step(1)  # 'auto' finishes its trials before any burst is timed
+    print("TURN READY " + json.dumps({"variant": a.serve_variant, "kernel": C.variant_str(lat.variant),
+                                      "prefetch": getattr(lat, "prefetch", None),
+                                      "kokkos": dict(core.kokkos_info())}), flush=True)
+    for line in sys.stdin:
+        words = line.split()
+        if words[:1] == ["run"]:
+            t0 = time.perf_counter()
+            lat.step(int(words[1]))
+            print(f"TURN {time.perf_counter() - t0!r}", flush=True)
+        elif words[:1] == ["quit"]:
+            break
+    print("TURN DONE " + json.dumps({"finite": bool(np.isfinite(lat.velocity()).all())}), flush=True)
+
+
+def compare_in_turns(a, threads):
+    """ours (bgk, mrt) against lbmpy (srt, mrt), each pair taking turns; returns
+    ({lbmpy method: its result}, [comparison rows], error or None)."""
+    peers, rows = {}, []
+    for ours_v, theirs_m in (("bgk", "srt"), ("mrt", "mrt")):
+        if ours_v not in a.variants:
+            continue
+        print(f"[{threads} thr] ours {ours_v} and lbmpy {theirs_m} in turns: {a.turns} bursts of "
+              f"~{a.burst_time} s each", flush=True)
+        servers = []
+        try:
+            with C.LoadMonitor(threads, children=True) as mon:
+                servers.append(C.TurnServer([C.PYTHON, __file__, "--n", a.n, "--tau", a.tau,
+                                             "--gravity", a.gravity, "--serve-variant", ours_v],
+                                            threads, "ours"))
+                peer_cmd = [C.PEER_PYTHON, C.BENCH / "peer_lbmpy.py", "--n", a.n, "--serve", theirs_m]
+                if a.quick:
+                    peer_cmd += ["--sanity-n", "16"]
+                servers.append(C.TurnServer(peer_cmd, threads, "lbmpy"))
+                turns = C.take_turns(servers, a.n ** 3, a.turns, a.burst_time)
+                ours_done, theirs_done = (sv.close() for sv in servers)
+        except (OSError, RuntimeError, ValueError) as e:
+            return peers, rows, f"{type(e).__name__}: {e}"
+        finally:
+            for sv in servers:
+                sv.kill()
+        mine, theirs, pair = turns["ours"], turns["lbmpy"], turns["ours/lbmpy"]
+        info = servers[1].ready
+        theirs_secs = sum(theirs["steps_per_burst"] * a.n ** 3 / m / 1e6 for m in theirs["mlups_runs"])
+        peers[theirs_m] = {**info, "mlups": theirs["mlups_median"], "mlups_runs": theirs["mlups_runs"],
+                           "steps_per_burst": theirs["steps_per_burst"], **theirs_done,
+                           "periodicity_time_fraction": theirs_done["ghost_copy_s"] / theirs_secs}
+        caveats = []
         load = mon.result()
-        load["own_cpu_per_thread"] = None  # not meaningful: codegen + sanity are single-threaded
-    finally:
-        os.unlink(path)
-    if res is None:
-        return {}, err
-    for r in res:
-        r["load_whole_run"] = load  # whole peer process: codegen, sanity check and timing
-    return {r["method"]: r for r in res}, None
+        load["own_cpu_per_thread"] = None  # not meaningful: each server idles while the other runs
+        if C.load_caveat(load):
+            caveats.append(C.load_caveat(load))
+        if info.get("threads") not in (None, threads):
+            caveats.append(f"lbmpy ran {info['threads']} threads")
+        if info.get("sanity") and not info["sanity"].get("ok"):
+            caveats.append("lbmpy sanity FAIL")
+        if not (ours_done["finite"] and theirs_done["finite_after_bench"]):
+            caveats.append("NOT FINITE")
+        rows.append({"threads": threads, "ours": ours_v, "lbmpy": theirs_m,
+                     "ours_mlups": mine["mlups_median"], "lbmpy_mlups": theirs["mlups_median"],
+                     "ours_mlups_runs": mine["mlups_runs"], "ours_prefetch": servers[0].ready.get("prefetch"),
+                     "ratio": pair["ratio_median"], "ratio_quartiles": pair["ratio_quartiles"],
+                     "ratios": pair["ratios"], "lbmpy_target": info.get("target"),
+                     "lbmpy_vectorised": info.get("vectorised"),
+                     "lbmpy_ghost_fraction": peers[theirs_m]["periodicity_time_fraction"],
+                     "lbmpy_threads_reported": info.get("threads"), "load": load,
+                     "caveat": "; ".join(caveats)})
+        print(f"[{threads} thr] ours {ours_v} {mine['mlups_median']:.2f} MLUPS, lbmpy {theirs_m} "
+              f"{theirs['mlups_median']:.2f} MLUPS; ours/lbmpy per turn: median {pair['ratio_median']:.2f}, "
+              f"quartiles {pair['ratio_quartiles'][0]:.2f}-{pair['ratio_quartiles'][1]:.2f}", flush=True)
+    return peers, rows, None
 
 
 # --------------------------------------------------------------------------- main
@@ -187,6 +250,9 @@ def main():
     a = parse_args()
     if a.worker_json:
         C.write_worker_json(a.worker_json, worker(a))
+        return
+    if a.serve_variant:
+        serve(a)
         return
     json_path, png_path = C.out_paths(NAME, a.out, a.quick)
     peer = a.peer if a.peer is not None else C.PEER_PYTHON.exists()
@@ -200,44 +266,35 @@ def main():
     print(f"throughput: n={a.n} ({a.n ** 3} cells, {lattice_bytes / 1e6:.0f} MB of populations), "
           f"threads {a.threads_list}, >= {a.min_time} s x {a.repeat} per variant, "
           f"peer {'on' if peer else 'off'}", flush=True)
-    # peers[t][k]: lbmpy's results in round k (ours in workers with "round" k, run just before)
-    workers, peers, peer_errors, variant_workers = [], {}, {}, []
+    workers, peers, peer_errors, variant_workers, comparisons = [], {}, {}, [], []
     for t in a.threads_list:
-        peers[t] = []
-        for rnd in range(a.rounds):
-            if a.rounds > 1:
-                print(f"[{t} thr] round {rnd + 1} of {a.rounds}", flush=True)
-            w = C.run_worker(__file__, fwd, t)
-            for r in w["rows"]:
-                r["round"] = rnd
-            workers.append({**w, "round": rnd})
-            if rnd == 0:
-                for b in a.builds:
-                    print(f"[{t} thr] variant build {b}:", flush=True)
-                    variant_workers.append({**C.run_worker(__file__, fwd, t, build=b), "build": b})
-            if peer:
-                res, err = run_peer(a, t)
-                peers[t].append(res)
-                if err:
-                    peer_errors[t] = err
-                    print(f"[{t} thr] lbmpy peer FAILED: {err}", flush=True)
+        workers.append(C.run_worker(__file__, fwd, t))
+        for b in a.builds:
+            print(f"[{t} thr] variant build {b}:", flush=True)
+            variant_workers.append({**C.run_worker(__file__, fwd, t, build=b), "build": b})
+        if peer:
+            peers[t], rows_t, err = compare_in_turns(a, t)
+            comparisons += rows_t
+            if err:
+                peer_errors[t] = err
+                print(f"[{t} thr] lbmpy peer FAILED: {err}", flush=True)
 
     rows = [r for w in workers for r in w["rows"]]
     builds = {json.dumps(w.get("core_module"), sort_keys=True) for w in workers}
     if len(builds) > 1:
         print("WARNING: the compiled module changed between thread counts (rebuilt during the run): "
               + "; ".join(sorted(builds)), flush=True)
-    roof = {(w["threads"], w["round"]): w["roofline_mlups"] for w in workers}
-    base = {(r["scene"], r["variant"], r["round"]): r["mlups"] for r in rows if r["threads"] == min(a.threads_list)}
+    roof = {w["threads"]: w["roofline_mlups"] for w in workers}
+    base = {(r["scene"], r["variant"]): r["mlups"] for r in rows if r["threads"] == min(a.threads_list)}
     for r in rows:
-        r["roofline_mlups"] = roof[(r["threads"], r["round"])]
-        r["roofline_fraction"] = r["mlups"] / r["roofline_mlups"]
-        r["speedup"] = r["mlups"] / base[(r["scene"], r["variant"], r["round"])]
+        r["roofline_mlups"] = roof[r["threads"]]
+        r["roofline_fraction"] = r["mlups"] / roof[r["threads"]]
+        r["speedup"] = r["mlups"] / base[(r["scene"], r["variant"])]
         r["caveat"] = C.load_caveat(r["load"])
 
     print()
     for w in workers:
-        print((f"round {w['round'] + 1}: " if a.rounds > 1 else "") + f"{w['threads']} thread(s): copy bandwidth {w['bandwidth_Bps'] / 1e9:.2f} GB/s "
+        print(f"{w['threads']} thread(s): copy bandwidth {w['bandwidth_Bps'] / 1e9:.2f} GB/s "
               f"(runs {', '.join(f'{b / 1e9:.2f}' for b in w['bandwidth_runs_Bps'])}) -> roofline "
               f"{w['roofline_mlups']:.2f} MLUPS at {w['bytes_per_cell']} B/cell")
     if l3 and lattice_bytes < l3:
@@ -248,7 +305,6 @@ def main():
               f"the L3 ({l3 / 1e6:.0f} MB, as reported by the (virtual) CPU)")
     C.print_table(rows, [
         ("scene", "scene", ""), ("variant", "variant", ""), ("threads", "thr", "d"),
-        *([(lambda r: r["round"] + 1, "round", "d")] if a.rounds > 1 else []),
         ("kernel", "kernel(forcing/les/walls)", ""), ("steps", "steps", "d"), ("seconds", "time_s", ".2f"),
         ("mlups", "MLUPS", ".2f"), ("mlups_best", "best", ".2f"), ("roofline_mlups", "roof", ".1f"),
         (lambda r: 100 * r["roofline_fraction"], "%roof", ".1f"), ("speedup", "xthr1", ".2f"),
@@ -261,8 +317,8 @@ def main():
     variant_rows = []
     for w in variant_workers:
         for r in w["rows"]:
-            main_row = next(m for m in rows if (m["scene"], m["variant"], m["threads"], m["round"]) ==
-                            (r["scene"], r["variant"], r["threads"], 0))
+            main_row = next(m for m in rows if (m["scene"], m["variant"], m["threads"]) ==
+                            (r["scene"], r["variant"], r["threads"]))
             pack = w["kokkos"].get("pack_bytes")
             variant_rows.append({**r, "build": w["build"],
                                  "pack_bytes": pack.get(r["variant"].split("+")[0]) if isinstance(pack, dict) else pack,
@@ -282,57 +338,19 @@ def main():
         ], title=f"\nVariant builds against the main build (pack {main_info.get('pack_bytes')} B, "
                  f"real {main_info.get('real_bytes')} B, prefetch compiled {main_info.get('prefetch_compiled')}), same run; %roof at the variant's bytes per cell")
 
-    comparisons, ratio_summary = [], []
     if peer:
-        for t in a.threads_list:
-          for rnd in range(a.rounds):
-            for ours_v, theirs_m in (("bgk", "srt"), ("mrt", "mrt")):
-                mine = next((r for r in rows if r["threads"] == t and r["scene"] == "periodic"
-                             and r["variant"] == ours_v and r["round"] == rnd), None)
-                theirs = peers[t][rnd].get(theirs_m) if rnd < len(peers[t]) else None
-                if mine is None:
-                    continue
-                caveats = ["ours: " + mine["caveat"]] if mine["caveat"] else []
-                if theirs:
-                    peer_caveat = C.load_caveat(theirs["load_whole_run"])
-                    if peer_caveat:
-                        caveats.append("lbmpy run: " + peer_caveat)
-                    if theirs.get("threads") not in (None, t):
-                        caveats.append(f"lbmpy ran {theirs['threads']} threads")
-                    if theirs.get("sanity") and not theirs["sanity"].get("ok"):
-                        caveats.append("lbmpy sanity FAIL")
-                comparisons.append({
-                    "threads": t, "round": rnd, "ours": ours_v, "lbmpy": theirs_m, "ours_mlups": mine["mlups"],
-                    "lbmpy_mlups": theirs["mlups"] if theirs else None,
-                    "ratio": mine["mlups"] / theirs["mlups"] if theirs else None,
-                    "lbmpy_target": theirs.get("target") if theirs else peer_errors.get(t, "missing"),
-                    "lbmpy_vectorised": theirs.get("vectorised") if theirs else None,
-                    "lbmpy_ghost_fraction": theirs.get("periodicity_time_fraction") if theirs else None,
-                    "lbmpy_threads_reported": theirs.get("threads") if theirs else None,
-                    "caveat": "; ".join(caveats)})
         C.print_table(comparisons, [
-            ("threads", "thr", "d"), *([(lambda r: r["round"] + 1, "round", "d")] if a.rounds > 1 else []),
-            ("ours", "ours", ""), ("lbmpy", "lbmpy", ""),
+            ("threads", "thr", "d"), ("ours", "ours", ""), ("lbmpy", "lbmpy", ""),
             ("ours_mlups", "ours_MLUPS", ".2f"), ("lbmpy_mlups", "lbmpy_MLUPS", ".2f"),
-            ("ratio", "ours/lbmpy", ".2f"), ("lbmpy_target", "lbmpy_target", ""),
+            ("ratio", "ours/lbmpy", ".2f"),
+            (lambda r: f"{r['ratio_quartiles'][0]:.2f}-{r['ratio_quartiles'][1]:.2f}", "quartiles", ""),
+            ("lbmpy_target", "lbmpy_target", ""),
             (lambda r: None if r["lbmpy_ghost_fraction"] is None else 100 * r["lbmpy_ghost_fraction"],
              "lbmpy_ghost%", ".0f"), ("caveat", "caveat", ""),
-        ], title=f"\nPeer: lbmpy, periodic {a.n}^3 box, same thread count, run right after ours "
+        ], title=f"\nPeer: lbmpy, periodic {a.n}^3 box, same thread count, in turns ({a.turns} bursts "
+                 f"of ~{a.burst_time} s each; MLUPS = median burst, ratio = median of the turns' ratios) "
                  "(lbmpy MRT = its orthogonal moment set with non-shear rates 1; ours = Suga MRT; "
                  "lbmpy times its periodic ghost-layer copy too)")
-        for t in a.threads_list:
-            for ours_v, theirs_m in (("bgk", "srt"), ("mrt", "mrt")):
-                ratios = [c["ratio"] for c in comparisons
-                          if c["threads"] == t and c["ours"] == ours_v and c["ratio"] is not None]
-                if ratios:
-                    ratio_summary.append({"threads": t, "ours": ours_v, "lbmpy": theirs_m, "rounds": len(ratios),
-                                          "ratio_median": statistics.median(ratios),
-                                          "ratio_min": min(ratios), "ratio_max": max(ratios)})
-        if a.rounds > 1:
-            C.print_table(ratio_summary, [
-                ("threads", "thr", "d"), ("ours", "ours", ""), ("lbmpy", "lbmpy", ""), ("rounds", "rounds", "d"),
-                ("ratio_median", "median ours/lbmpy", ".2f"), ("ratio_min", "min", ".2f"),
-                ("ratio_max", "max", ".2f")], title="\nRatios over the rounds (each round: ours, then lbmpy)")
     if any(r["caveat"] for r in rows) or any(c["caveat"] for c in comparisons):
         print("\nCAVEAT: other processes competed for the CPUs during some timings (see caveat "
               "column); rerun on an idle machine for reportable numbers.")
@@ -343,12 +361,11 @@ def main():
                         "variant_workers": [{k: v for k, v in w.items() if k != "rows"} for w in variant_workers],
                         "peer": {str(t): v for t, v in peers.items()},
                         "peer_errors": {str(t): v for t, v in peer_errors.items()},
-                        "comparisons": comparisons, "ratio_summary": ratio_summary}, json_path)
+                        "comparisons": comparisons}, json_path)
     plot(a, rows, roof, peers, png_path)
 
 
 def plot(a, rows, roof, peers, png_path):
-    """Bars: median over the rounds; lbmpy markers: every round."""
     plt = C.pyplot()
     fig, axes = plt.subplots(1, len(a.scenes), figsize=(5.5 * len(a.scenes), 4.2), squeeze=False)
     width = 0.8 / len(a.threads_list)
@@ -356,19 +373,17 @@ def plot(a, rows, roof, peers, png_path):
     for ax, scene in zip(axes[0], a.scenes):
         for k, t in enumerate(a.threads_list):
             xs = [i + (k - (len(a.threads_list) - 1) / 2) * width for i in range(len(a.variants))]
-            ys = [statistics.median([r["mlups"] for r in rows if r["scene"] == scene and r["variant"] == v
-                                     and r["threads"] == t] or [math.nan]) for v in a.variants]
-            roof_t = statistics.median([v for (tt, _), v in roof.items() if tt == t])
+            ys = [next((r["mlups"] for r in rows if r["scene"] == scene and r["variant"] == v
+                        and r["threads"] == t), math.nan) for v in a.variants]
             ax.bar(xs, ys, width, color=colors[k % len(colors)], label=f"{t} thread(s)")
-            ax.axhline(roof_t, color=colors[k % len(colors)], ls="--", lw=1,
-                       label=f"roofline {t} thr ({roof_t:.0f})")
-            if scene == "periodic":
+            ax.axhline(roof[t], color=colors[k % len(colors)], ls="--", lw=1,
+                       label=f"roofline {t} thr ({roof[t]:.0f})")
+            if scene == "periodic" and peers.get(t):
                 for v, m in (("bgk", "srt"), ("mrt", "mrt")):
-                    for rnd, res in enumerate(peers.get(t, [])):
-                        if v in a.variants and m in res:
-                            i = a.variants.index(v)
-                            ax.plot(xs[i], res[m]["mlups"], marker="D", color="k", ms=6, ls="none",
-                                    label="lbmpy" if (k == 0 and v == "bgk" and rnd == 0) else None)
+                    if v in a.variants and m in peers[t]:
+                        i = a.variants.index(v)
+                        ax.plot(xs[i], peers[t][m]["mlups"], marker="D", color="k", ms=6,
+                                ls="none", label="lbmpy" if (k == 0 and v == "bgk") else None)
         ax.set_xticks(range(len(a.variants)))
         ax.set_xticklabels(a.variants, rotation=15)
         ax.set_ylabel("MLUPS")

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
-#include <cstdlib>
 #include <cmath>
 #include <sstream>
 #include <type_traits>
@@ -31,11 +30,13 @@ auto toHost(const View& v) {
 }
 
 // Populations in host memory ask for huge pages (pkg/common/HugePages.hpp)
-// before their first touch, which is the zero fill here.
+// before their first touch, which is the zero fill here. Measured on AMD EPYC
+// (AVX2), 128^3, the two kinds of lattice alternating in one process, 20 pairs:
+// 2 threads 4-7 % faster (median; BGK quartiles 0.99-1.13), 1 thread the same.
 PopulationView<Real> allocatePopulations(const std::string& label, long long rowLength) {
   PopulationView<Real> f(Kokkos::view_alloc(label, Kokkos::WithoutInitializing), d3q27::Q, rowLength);
   if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible)
-    if (!std::getenv("ROCKSCOUR_AB_NOHUGE")) adviseHugePages(f.data(), f.span() * sizeof(Real));
+    adviseHugePages(f.data(), f.span() * sizeof(Real));
   Kokkos::deep_copy(f, Real(0));
   return f;
 }
