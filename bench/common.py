@@ -199,15 +199,19 @@ class TurnServer:
             self.proc.wait()
 
 
-def take_turns(servers, cells, turns, burst_time):
+def take_turns(servers, cells, turns, burst_time, same_steps=False):
     """Alternate bursts of each server (the order flips every turn), each burst about
-    burst_time seconds for the server's own speed (from one calibration burst).
+    burst_time seconds for the server's own speed (from one calibration burst), or with
+    same_steps the same step count for all (the slowest's), for scenes whose cost changes
+    as they evolve (a pile loosens).
     Returns per server {"mlups_median", "mlups_runs"} and, for the first server against
     each other one, the per-turn ratios of MLUPS ("ratio_median", quartiles, "ratios")."""
     steps = {}
     for s in servers:
         t = s.run(2) / 2
         steps[s.name] = max(1, round(burst_time / t))
+    if same_steps:
+        steps = dict.fromkeys(steps, min(steps.values()))
     mlups = {s.name: [] for s in servers}
     for k in range(turns):
         for s in (servers if k % 2 == 0 else servers[::-1]):

@@ -498,7 +498,7 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
     const Eigen::Matrix3d r = orientation_[clipped].toRotationMatrix();
     local.corners.resize(shape.vertices.size());
     for (std::size_t i = 0; i < shape.vertices.size(); ++i) local.corners[i] = r * shape.vertices[i];  // origin = its centroid
-    overlap = overlapVolume(local.corners.data(), shape.faces, aSmaller ? planesB : planesA, g.point, local.clip);
+    overlap = overlapVolume(local.corners.data(), int(local.corners.size()), shape.faces, aSmaller ? planesB : planesA, g.point, local.clip);
   }
   if (overlap.volume > 0) {
     point = overlap.centroid;

@@ -42,21 +42,41 @@ void appendCap(ClipScratch& s, const Eigen::Vector3d& normal, double tolerance, 
   else out.points.resize(first);
 }
 
+// Clip one polygon (corner k at point(k), its signed distance from the plane
+// dist(k)) by the plane: the part at distance <= tolerance goes to `out`, the
+// points on the plane to `cap`. One code for the block's own faces (corners
+// by vertex index) and for the polygons of earlier cuts.
+template <class Point, class Distance>
+void clipPolygon(int count, const Point& point, const Distance& dist, double tolerance, PolygonSoup& out,
+                 std::vector<Eigen::Vector3d>& cap) {
+  const int first = int(out.points.size());
+  for (int i = 0; i < count; ++i) {
+    const int j = i + 1 < count ? i + 1 : 0;
+    const Eigen::Vector3d& p = point(i);
+    const double dp = dist(i), dq = dist(j);
+    if (dp <= tolerance) out.points.push_back(p);
+    if (std::abs(dp) <= tolerance) cap.push_back(p);
+    if ((dp < -tolerance && dq > tolerance) || (dp > tolerance && dq < -tolerance)) {
+      const Eigen::Vector3d x = p + (dp / (dp - dq)) * (point(j) - p);
+      out.points.push_back(x);
+      cap.push_back(x);
+    }
+  }
+  if (int(out.points.size()) - first >= 3) out.close();
+  else out.points.resize(first);
+}
+
 }  // namespace
 
-OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<std::vector<int>>& faces,
-                            PlaneSpan planes, const Eigen::Vector3d& inside, ClipScratch& s) {
+OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
+                            const std::vector<std::vector<int>>& faces, PlaneSpan planes,
+                            const Eigen::Vector3d& inside, ClipScratch& s) {
   PolygonSoup* current = &s.polygons;
   PolygonSoup* next = &s.next;
-  current->clear();
   double size = 0, radius2 = 0;
-  for (const auto& face : faces) {
-    for (int i : face) {
-      current->points.push_back(vertices[i]);
-      size = std::max(size, vertices[i].cwiseAbs().maxCoeff());
-      radius2 = std::max(radius2, vertices[i].squaredNorm());
-    }
-    current->close();
+  for (int i = 0; i < vertexCount; ++i) {
+    size = std::max(size, vertices[i].cwiseAbs().maxCoeff());
+    radius2 = std::max(radius2, vertices[i].squaredNorm());
   }
   const double tolerance = 1e-12 * size;  // of the block's size: callers pass corners in a frame at the block
   // A plane farther from the frame's origin than every corner cannot cut:
@@ -67,13 +87,21 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<s
   for (int j = 0; j < planes.count; ++j)
     s.planeOrder.emplace_back(planes.offsets[j] - planes.normals[j].dot(inside), j);
   std::sort(s.planeOrder.begin(), s.planeOrder.end());
+  // Until a plane cuts, the polytope is the block itself: its faces are
+  // clipped straight from the vertices (one distance per vertex, not per
+  // face corner), and faces wholly outside are never copied.
+  bool whole = true;
   for (const auto& [slack, j] : s.planeOrder) {
     const Eigen::Vector3d& a = planes.normals[j];
     const double b = planes.offsets[j];
     if (outOfReach(a, b)) continue;
+    const Eigen::Vector3d* points = whole ? vertices : current->points.data();
+    const int count = whole ? vertexCount : int(current->points.size());
+    s.distance.resize(count);
     bool cuts = false, anyInside = false;
-    for (const auto& p : current->points) {
-      const double d = a.dot(p) - b;
+    for (int i = 0; i < count; ++i) {
+      const double d = a.dot(points[i]) - b;
+      s.distance[i] = d;
       cuts |= d > tolerance;
       anyInside |= d < -tolerance;
     }
@@ -81,27 +109,29 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<s
     if (!anyInside) return {};
     next->clear();
     s.cap.clear();
-    for (int k = 0; k < current->size(); ++k) {
-      const int begin = current->start[k], count = current->start[k + 1] - begin;
-      const int first = int(next->points.size());
-      for (int i = 0; i < count; ++i) {
-        const Eigen::Vector3d& p = current->points[begin + i];
-        const Eigen::Vector3d& q = current->points[begin + (i + 1) % count];
-        const double dp = a.dot(p) - b, dq = a.dot(q) - b;
-        if (dp <= tolerance) next->points.push_back(p);
-        if (std::abs(dp) <= tolerance) s.cap.push_back(p);
-        if ((dp < -tolerance && dq > tolerance) || (dp > tolerance && dq < -tolerance)) {
-          const Eigen::Vector3d x = p + (dp / (dp - dq)) * (q - p);
-          next->points.push_back(x);
-          s.cap.push_back(x);
-        }
+    const double* distance = s.distance.data();
+    if (whole) {
+      for (const auto& face : faces)
+        clipPolygon(int(face.size()), [&](int k) -> const Eigen::Vector3d& { return vertices[face[k]]; },
+                    [&](int k) { return distance[face[k]]; }, tolerance, *next, s.cap);
+      whole = false;
+    } else {
+      for (int k = 0; k < current->size(); ++k) {
+        const int begin = current->start[k];
+        clipPolygon(current->start[k + 1] - begin, [&](int i) -> const Eigen::Vector3d& { return points[begin + i]; },
+                    [&](int i) { return distance[begin + i]; }, tolerance, *next, s.cap);
       }
-      if (int(next->points.size()) - first >= 3) next->close();
-      else next->points.resize(first);
     }
     if (s.cap.size() >= 3) appendCap(s, a, tolerance, *next);
     std::swap(current, next);
     if (current->size() < 4) return {};
+  }
+  if (whole) {  // no plane cuts: the block lies inside the other
+    current->clear();
+    for (const auto& face : faces) {
+      for (int i : face) current->points.push_back(vertices[i]);
+      current->close();
+    }
   }
   // Fan every face into tetrahedra with an interior reference point; the
   // polytope is convex, so each has the sign of its face's orientation and

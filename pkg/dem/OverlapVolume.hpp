@@ -23,8 +23,8 @@ struct OverlapVolume {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // [m]
 };
 
-// `vertices` and `faces` (corner indices, any orientation) describe block A in
-// the world; `planes` are block B's. `scratch` is reused between calls.
+// `vertices` (vertexCount of them) and `faces` (corner indices, any
+// orientation) describe block A in the world; `planes` are block B's. `scratch` is reused between calls.
 // Polygons stored flat (corners of polygon k: points[start[k] .. start[k+1]))
 // so that a reused scratch allocates nothing once warm.
 struct PolygonSoup {
@@ -40,12 +40,14 @@ struct PolygonSoup {
 struct ClipScratch {
   PolygonSoup polygons, next;
   std::vector<Eigen::Vector3d> cap;
+  std::vector<double> distance;  // of the current points from the cutting plane
   std::vector<std::pair<double, int>> order, planeOrder;
 };
 // `inside`, a point of A ∩ B (the analytic centre), orders the cuts: the
 // planes closest to it go first, so the polygon soup shrinks to the small
 // overlap early and most later planes no longer cut it.
-OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, const std::vector<std::vector<int>>& faces,
-                            PlaneSpan planes, const Eigen::Vector3d& inside, ClipScratch& scratch);
+OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
+                            const std::vector<std::vector<int>>& faces, PlaneSpan planes,
+                            const Eigen::Vector3d& inside, ClipScratch& scratch);
 
 }  // namespace rockscour::dem
