@@ -24,8 +24,8 @@ BlockShape BlockShape::fromBlock(const ConvexBlock& block) {
     s.vertices.push_back(axes.transpose() * (v - c));
     s.boundingRadius = std::max(s.boundingRadius, (v - c).norm());
   }
-  s.faces = block.faces();
-  for (const auto& f : s.faces) {
+  s.faces = FaceList::of(block.faces());
+  for (const auto& f : block.faces()) {
     Eigen::Vector3d twiceArea = Eigen::Vector3d::Zero();
     for (std::size_t i = 1; i + 1 < f.size(); ++i)
       twiceArea += (s.vertices[f[i]] - s.vertices[f[0]]).cross(s.vertices[f[i + 1]] - s.vertices[f[0]]);

@@ -10,6 +10,7 @@
 
 #include "pkg/dem/ConvexBlock.hpp"
 #include "pkg/dem/ConvexCell.hpp"
+#include "pkg/dem/FaceList.hpp"
 #include "pkg/dem/OverlapLp.hpp"
 
 namespace rockscour::dem {
@@ -20,7 +21,7 @@ struct BlockShape {
   std::vector<Eigen::Vector3d> normals;   // unit, body frame
   std::vector<double> offsets;            // distance of each plane from the centroid [m]
   std::vector<Eigen::Vector3d> vertices;  // body frame [m]
-  std::vector<std::vector<int>> faces;    // corner indices of each face
+  FaceList faces;                        // corner indices of each face
   double largestFaceArea = 0;             // [m^2], sets the stiffest contact the block can form
   double volume = 0;                      // [m^3]
   Eigen::Vector3d unitInertia = Eigen::Vector3d::Zero();  // principal moments for unit density [m^5]

@@ -69,7 +69,7 @@ void clipPolygon(int count, const Point& point, const Distance& dist, double tol
 }  // namespace
 
 OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
-                            const std::vector<std::vector<int>>& faces, PlaneSpan planes,
+                            const FaceList& faces, PlaneSpan planes,
                             const Eigen::Vector3d& inside, ClipScratch& s) {
   PolygonSoup* current = &s.polygons;
   PolygonSoup* next = &s.next;
@@ -81,6 +81,8 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
   const double tolerance = 1e-12 * size;  // of the block's size: callers pass corners in a frame at the block
   // A plane farther from the frame's origin than every corner cannot cut:
   // skipped without testing the corners (most of the larger block's planes).
+  // (A bounding sphere shrunk to the piece left after each cut skipped no
+  // more time: measured on AMD EPYC, a 1000-block pile, in turns.)
   const double reach = std::sqrt(radius2) + tolerance;
   const auto outOfReach = [&](const Eigen::Vector3d& a, double b) { return b > 0 && b * b > reach * reach * a.squaredNorm(); };
   s.planeOrder.clear();
@@ -111,9 +113,11 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
     s.cap.clear();
     const double* distance = s.distance.data();
     if (whole) {
-      for (const auto& face : faces)
-        clipPolygon(int(face.size()), [&](int k) -> const Eigen::Vector3d& { return vertices[face[k]]; },
+      for (int f = 0; f < faces.size(); ++f) {
+        const int* face = faces.corners.data() + faces.start[f];
+        clipPolygon(faces.start[f + 1] - faces.start[f], [&](int k) -> const Eigen::Vector3d& { return vertices[face[k]]; },
                     [&](int k) { return distance[face[k]]; }, tolerance, *next, s.cap);
+      }
       whole = false;
     } else {
       for (int k = 0; k < current->size(); ++k) {
@@ -128,8 +132,8 @@ OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
   }
   if (whole) {  // no plane cuts: the block lies inside the other
     current->clear();
-    for (const auto& face : faces) {
-      for (int i : face) current->points.push_back(vertices[i]);
+    for (int f = 0; f < faces.size(); ++f) {
+      for (int k = faces.start[f]; k < faces.start[f + 1]; ++k) current->points.push_back(vertices[faces.corners[k]]);
       current->close();
     }
   }

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "pkg/dem/FaceList.hpp"
 #include "pkg/dem/OverlapLp.hpp"
 
 namespace rockscour::dem {
@@ -47,7 +48,7 @@ struct ClipScratch {
 // planes closest to it go first, so the polygon soup shrinks to the small
 // overlap early and most later planes no longer cut it.
 OverlapVolume overlapVolume(const Eigen::Vector3d* vertices, int vertexCount,
-                            const std::vector<std::vector<int>>& faces, PlaneSpan planes,
+                            const FaceList& faces, PlaneSpan planes,
                             const Eigen::Vector3d& inside, ClipScratch& scratch);
 
 }  // namespace rockscour::dem

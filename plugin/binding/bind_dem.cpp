@@ -60,7 +60,7 @@ void bindDem(py::module_& m) {
           d["depth"] = 0.0;
           if (g.clearance < 0) {
             ClipScratch scratch;
-            const OverlapVolume v = overlapVolume(a.vertices().data(), int(a.vertices().size()), a.faces(), pb, g.point, scratch);
+            const OverlapVolume v = overlapVolume(a.vertices().data(), int(a.vertices().size()), FaceList::of(a.faces()), pb, g.point, scratch);
             d["volume"] = v.volume;
             d["centroid"] = v.centroid;
             d["depth"] = v.volume > 0 ? chordThrough(pa, pb, v.centroid, g.normal) : 0.0;
