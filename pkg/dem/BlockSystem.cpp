@@ -53,7 +53,6 @@ std::size_t firstWhere(std::size_t count, const Predicate& fails) {
 // One thread's buffers for the pair being computed (pair frame).
 struct PairScratch {
   std::vector<double> offsetsA, offsetsB;  // plane offsets of A and B
-  std::vector<Eigen::Vector3d> corners;     // corners of the clipped block
   ClipScratch clip;
 };
 
@@ -371,7 +370,7 @@ void BlockSystem::updateWorldGeometry() {
     worldNormals_.resize(planeStart_[n]);
     vertexStart_.assign(n + 1, 0);
     for (int b = 0; b < n; ++b) vertexStart_[b + 1] = vertexStart_[b] + int(shapes_[shapeIndex_[b]].vertices.size());
-    worldCorners_.resize(vertexStart_[n]);
+    turnedCorners_.resize(vertexStart_[n]);
     boxes_.resize(n);
   }
   Kokkos::parallel_for("rockscour::dem::world_geometry", HostPolicy(0, n), [&](int b) {
@@ -381,8 +380,9 @@ void BlockSystem::updateWorldGeometry() {
     for (std::size_t i = 0; i < s.normals.size(); ++i) worldNormals_[planeStart_[b] + i] = r * s.normals[i];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     for (std::size_t i = 0; i < s.vertices.size(); ++i) {
-      const Eigen::Vector3d w = x + r * s.vertices[i];
-      worldCorners_[vertexStart_[b] + i] = w;
+      const Eigen::Vector3d turned = r * s.vertices[i];
+      turnedCorners_[vertexStart_[b] + i] = turned;
+      const Eigen::Vector3d w = x + turned;
       lo = lo.cwiseMin(w);
       hi = hi.cwiseMax(w);
     }
@@ -483,8 +483,9 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
   const PlaneSpan planesA = planesAround(a, origin, local.offsetsA), planesB = planesAround(b, origin, local.offsetsB);
   const bool warm = state.basis[0] >= 0;
   const Eigen::Vector3d centreGuess = xa + orientation_[a] * state.centreInA;
+  // The depth is measured below, through the overlap's centroid.
   ContactGeometry g = computeContactGeometry(planesA, planesB, warm ? &state.basis : nullptr, settings_.solver,
-                                             state.centreKnown ? &centreGuess : nullptr);
+                                             state.centreKnown ? &centreGuess : nullptr, /*depthAtCentre=*/false);
   state.basis = g.basis;
   state.centreKnown = g.clearance < 0;  // then g.point is the analytic centre
   if (state.centreKnown) state.centreInA = orientation_[a].conjugate() * (g.point - xa);
@@ -495,10 +496,8 @@ void BlockSystem::detectAndLaw(std::size_t p, double elapsed) {
     // Clip the smaller block by the planes of the larger (fewer polygons).
     const int clipped = aSmaller ? a : b;
     const BlockShape& shape = shapes_[shapeIndex_[clipped]];
-    const Eigen::Matrix3d r = orientation_[clipped].toRotationMatrix();
-    local.corners.resize(shape.vertices.size());
-    for (std::size_t i = 0; i < shape.vertices.size(); ++i) local.corners[i] = r * shape.vertices[i];  // origin = its centroid
-    overlap = overlapVolume(local.corners.data(), int(local.corners.size()), shape.faces, aSmaller ? planesB : planesA, g.point, local.clip);
+    // The pair frame's origin is the clipped block's centroid: its corners there are the turned ones.
+    overlap = overlapVolume(turnedCorners_.data() + vertexStart_[clipped], int(shape.vertices.size()), shape.faces, aSmaller ? planesB : planesA, g.point, local.clip);
   }
   if (overlap.volume > 0) {
     point = overlap.centroid;

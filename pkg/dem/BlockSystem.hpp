@@ -227,11 +227,11 @@ class BlockSystem {
   std::vector<Eigen::Vector3d> inertia_;  // principal moments [kg m^2]
   std::vector<Eigen::Vector3d> position_, velocity_, omegaBody_, force_, torque_;
   std::vector<Eigen::Quaterniond> orientation_;
-  // World-frame plane normals and corners of every block, refreshed after each drift.
+  // World-frame plane normals and turned corners of every block, refreshed after each drift.
   std::vector<int> planeStart_;
   std::vector<Eigen::Vector3d> worldNormals_;
   std::vector<int> vertexStart_;
-  std::vector<Eigen::Vector3d> worldCorners_;
+  std::vector<Eigen::Vector3d> turnedCorners_;  // R * body-frame corner: the world's axes, origin at the centroid
   std::vector<Aabb> boxes_;
 
   CgridCollider collider_;

@@ -34,7 +34,7 @@ bool strictlyInside(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& x) {
 }  // namespace
 
 ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::array<int, 4>* warm,
-                                       OverlapSolver solver, const Eigen::Vector3d* centreGuess) {
+                                       OverlapSolver solver, const Eigen::Vector3d* centreGuess, bool depthAtCentre) {
   const OverlapLpResult lp =
       solver == OverlapSolver::Glpk ? solveOverlapGlpk(a, b) : solveOverlapDedicated(a, b, warm);
   ContactGeometry g;
@@ -54,7 +54,7 @@ ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::arra
   // what an unconverged Newton step leaves.
   const Eigen::Vector3d n = potentialGradient(a, g.point) - potentialGradient(b, g.point);
   g.normal = n.normalized();
-  g.depth = chordThrough(a, b, g.point, g.normal);
+  if (depthAtCentre) g.depth = chordThrough(a, b, g.point, g.normal);
   return g;
 }
 

@@ -7,7 +7,8 @@
 //      exactly, so the normal is the same seen from either block; it is the face
 //      normal for face-face and vertex-face contacts and parallel to e_A x e_B
 //      for edge-edge contacts, since only the planes next to x_c weigh in;
-//   4. depth: the chord of A ∩ B through x_c along the normal.
+//   4. depth: the chord of A ∩ B through x_c along the normal (unless the
+//      caller measures it elsewhere: the block system takes the overlap's centroid).
 #include <array>
 
 #include <Eigen/Core>
@@ -22,7 +23,7 @@ struct ContactGeometry {
   double clearance = 0;                              // LP optimum s* [m], < 0: overlap
   Eigen::Vector3d point = Eigen::Vector3d::Zero();   // analytic centre (LP point if apart) [m]
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit, from A to B (zero if apart)
-  double depth = 0;                                  // [m]
+  double depth = 0;                                  // [m]; 0 if apart or not asked for
   std::array<int, 4> basis{{-1, -1, -1, -1}};        // LP basis, the warm start of the next step
 };
 
@@ -30,9 +31,10 @@ struct ContactGeometry {
 // (moved with the blocks). The centre is unique, so a guess changes only the
 // Newton iterations it takes (one or two from a guess instead of ~6 from the
 // LP vertex); a guess no longer strictly inside both blocks is ignored.
+// depthAtCentre = false skips step 4 (a chord costs as much as the normal).
 ContactGeometry computeContactGeometry(PlaneSpan a, PlaneSpan b, const std::array<int, 4>* warm,
                                        OverlapSolver solver = OverlapSolver::Dedicated,
-                                       const Eigen::Vector3d* centreGuess = nullptr);
+                                       const Eigen::Vector3d* centreGuess = nullptr, bool depthAtCentre = true);
 
 // Length of the chord of {a_i.x <= b_i} (both sets) through x along unit u [m].
 double chordThrough(PlaneSpan a, PlaneSpan b, const Eigen::Vector3d& x, const Eigen::Vector3d& u);
