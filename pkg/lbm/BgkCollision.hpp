@@ -10,6 +10,7 @@ namespace rockscour::lbm {
 template <class Real>
 struct BgkCollision {
   static constexpr const char* name = "BGK";
+  static constexpr bool relaxesInMomentSpace = false;  // (1 - omega) h needs no transform
   // CPU cell pack: one vector register. (Two AVX2 registers per value ran
   // 9-11 % faster while packs were arrays the loop vectoriser spilled; with
   // native vector packs one register ran about 2x faster in cache and

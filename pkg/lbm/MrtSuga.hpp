@@ -29,6 +29,7 @@ namespace rockscour::lbm {
 template <class Real>
 struct MrtSuga {
   static constexpr const char* name = "MRT";
+  static constexpr bool relaxesInMomentSpace = true;  // collideInMomentSpace()
   // CPU cell pack: one vector register (AMD EPYC, AVX2: 32 bytes ran 3-4 %,
   // with forcing 8-9 %, faster than 64 in one run, within 5 % either way in
   // another; AVX-512: 64 faster than 32 or 128).
@@ -122,6 +123,41 @@ struct MrtSuga {
   template <class T>
   KOKKOS_FORCEINLINE_FUNCTION static void relax(T h[d3q27::Q], const T& omegaShear, const Rates& r) {
     threePasses(h, Forward());
+    relaxMoments(h, omegaShear, r);
+    threePasses(h, Inverse());
+  }
+
+  // The collision done in moment space: g holds the zero-centred populations
+  // f - w (+ Fbar/2) of a cell, drho = rho - 1 and rho u its moments. On
+  // return g holds feq - w + (I - M^-1 S M)(f - feq + Fbar/2), as relax()
+  // gives it, without forming feq: the second-order equilibrium has only ten
+  // non-zero moments in the tensor-product basis (D3Q27's quadrature is exact
+  // to degree 5 per axis, so its projections beyond second order vanish):
+  //   T000 = rho, T100 = rho ux, T200 = 3 rho ux^2, T110 = rho ux uy (and
+  //   permutations); M w = T000 = 1 only.
+  // That saves the 27 equilibrium values and 54 additions per cell, and
+  // agrees with the dense reference operator to 1e-13 (tests/test_lbm_mrt.py:
+  // test_collision_matches_dense_reference, test_vectorised_lines_match_...).
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void collideInMomentSpace(T g[d3q27::Q], const T& drho, const T& rho,
+                                                              const T& ux, const T& uy, const T& uz,
+                                                              const T& omegaShear, const Rates& r) {
+    threePasses(g, Forward());
+    const T jx = rho * ux, jy = rho * uy, jz = rho * uz;
+    const int index[10] = {0, 1, 3, 9, 2, 6, 18, 4, 10, 12};
+    const T eq[10] = {drho, jx, jy, jz, Real(3) * jx * ux, Real(3) * jy * uy, Real(3) * jz * uz,
+                      jx * uy, jx * uz, jy * uz};
+    ROCKSCOUR_UNROLL
+    for (int k = 4; k < 10; ++k) g[index[k]] -= eq[k];  // 0, 1, 3, 9 are conserved: relaxMoments zeroes them
+    relaxMoments(g, omegaShear, r);
+    ROCKSCOUR_UNROLL
+    for (int k = 0; k < 10; ++k) g[index[k]] += eq[k];
+    threePasses(g, Inverse());
+  }
+
+  // The relaxation of non-equilibrium moments h (tensor-product basis).
+  template <class T>
+  KOKKOS_FORCEINLINE_FUNCTION static void relaxMoments(T h[d3q27::Q], const T& omegaShear, const Rates& r) {
     const T kNu = Real(1) - omegaShear;
     const T kQ = Real(1) - thirdOrderRate(omegaShear);
     const T zero(Real(0));
@@ -145,7 +181,6 @@ struct MrtSuga {
     h[23] *= kFifth;
     h[25] *= kFifth;
     h[26] *= Real(1) - r.sixth;                                     // T222
-    threePasses(h, Inverse());
   }
 };
 

@@ -111,9 +111,9 @@ struct StreamCollideKernel {
     for (int a = 0; a < 3; ++a) u[a] = Forcing ? j[a] * inv + Real(0.5) * pull.gravity[a] : j[a] * inv;
   }
 
-  // j and feq (the equilibrium deviations) come back too: the solids' blend
-  // of the same cells needs them (a scene without solids drops them unused).
-  template <class T>
+  // j and, with WantEquilibrium, feq (the equilibrium deviations) come back
+  // too: the solids' blend of a pack's covered cells needs them.
+  template <bool WantEquilibrium, class T>
   KOKKOS_FORCEINLINE_FUNCTION unsigned collide(const T f[d3q27::Q], const T grad[3][3], T fOut[d3q27::Q], T& drho,
                                                T j[3], T u[3], T feq[d3q27::Q], T& nuT) const {
     moments(f, drho, j, u);
@@ -145,23 +145,35 @@ struct StreamCollideKernel {
     // f* = f - K(f - feq + S/2) + S = feq + (I - K) h + S/2, h = f - feq + S/2:
     // f is not needed again once h is formed.
     // (f - feq = g - (feq - w) in the zero-centred storage.)
+    // In moment space no feq is formed (MRT); a pack whose covered cells the
+    // solids blend needs feq, and then takes the population form (measured:
+    // feq beside the moment form made the covered packs 3 ms/step slower).
+    constexpr bool inMoments = Collision::relaxesInMomentSpace && !WantEquilibrium;
     T h[d3q27::Q], halfSource[d3q27::Q];
-    equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
+    if (!inMoments) equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
     if (Forcing) {
       guoSources(ux, uy, uz, Fx, Fy, Fz, uF, halfSource);
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) halfSource[q] *= Real(0.5);
     }
-    ROCKSCOUR_UNROLL
-    for (int q = 0; q < d3q27::Q; ++q) {
-      h[q] = f[q] - feq[q];
-      if (Forcing) h[q] += halfSource[q];
-    }
-    Collision::relax(h, omega, rates);
-    ROCKSCOUR_UNROLL
-    for (int q = 0; q < d3q27::Q; ++q) {
-      fOut[q] = feq[q] + h[q];
-      if (Forcing) fOut[q] += halfSource[q];
+    if constexpr (inMoments) {
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) h[q] = Forcing ? f[q] + halfSource[q] : f[q];
+      Collision::collideInMomentSpace(h, drho, rho, ux, uy, uz, omega, rates);
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) fOut[q] = Forcing ? h[q] + halfSource[q] : h[q];
+    } else {
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) {
+        h[q] = f[q] - feq[q];
+        if (Forcing) h[q] += halfSource[q];
+      }
+      Collision::relax(h, omega, rates);
+      ROCKSCOUR_UNROLL
+      for (int q = 0; q < d3q27::Q; ++q) {
+        fOut[q] = feq[q] + h[q];
+        if (Forcing) fOut[q] += halfSource[q];
+      }
     }
     return alarm;
   }
@@ -174,7 +186,7 @@ struct StreamCollideKernel {
     Real f[d3q27::Q], fOut[d3q27::Q], feq[d3q27::Q], grad[3][3], drho, j[3], u[3], nuT;
     pull.gather(x, y, z, cell, f);
     if (LES) velocityGradient(x, y, z, grad);
-    const unsigned alarm = collide(f, grad, fOut, drho, j, u, feq, nuT);
+    const unsigned alarm = collide<false>(f, grad, fOut, drho, j, u, feq, nuT);
     if (sample && stats.active) stats.addMoments(cell, drho, u);
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
@@ -231,7 +243,7 @@ struct StreamCollideKernel {
         grad[a][2] = line.invZ * (Lanes::load(v + line.zHi + x) - Lanes::load(v + line.zLo + x));
       }
     }
-    const unsigned alarm = collide(f, grad, fOut, drho, j, u, feq, nuT);
+    const unsigned alarm = collide<Blend>(f, grad, fOut, drho, j, u, feq, nuT);
     unsigned covered = 0u;
     Lanes blendedU[3];
     if constexpr (Blend)
