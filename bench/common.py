@@ -155,9 +155,9 @@ class TurnServer:
     take turns in short bursts and see the same machine speed (on a shared VM it drifts
     by 2x within seconds: whole runs one after the other compare the moments, not the codes).
 
-    Protocol (stdout lines starting with "TURN "; the rest passes through):
-    the process prints "TURN READY <json>" when warmed up, answers each stdin line
-    "run K" with "TURN <seconds>" for K steps, and "quit" with "TURN DONE <json>"."""
+    The process runs turn_protocol.serve (stdout lines starting with "TURN "; the
+    rest passes through): "TURN READY <json>" when warmed up, "TURN <seconds>" for
+    each "run K", "TURN DONE <json>" after "quit"."""
 
     def __init__(self, cmd, threads, name, build=None, timeout=1800):
         env = thread_env(threads)

@@ -33,6 +33,8 @@ import sys
 import tempfile
 import time
 
+import turn_protocol  # bench/, next to this script
+
 
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -316,18 +318,8 @@ def serve(method_name):
                  target=info["target"], lbmpy_version=lbmpy.__version__, pystencils_version=ps.__version__,
                  fallback_errors=info["fallback_errors"], sanity=san)
     sim.t_ghost = 0.0
-    print("TURN READY " + json.dumps(ready), flush=True)
-    for line in sys.stdin:
-        words = line.split()
-        if words[:1] == ["run"]:
-            t0 = time.perf_counter()
-            sim.step(int(words[1]))
-            print(f"TURN {time.perf_counter() - t0!r}", flush=True)
-        elif words[:1] == ["quit"]:
-            break
-    finite = bool(np.isfinite(sim.src[1:-1, 1:-1, 1:-1]).all())
-    print("TURN DONE " + json.dumps({"finite_after_bench": finite,
-                                     "ghost_copy_s": sim.t_ghost}), flush=True)
+    turn_protocol.serve(sim.step, ready, lambda: {
+        "finite_after_bench": bool(np.isfinite(sim.src[1:-1, 1:-1, 1:-1]).all()), "ghost_copy_s": sim.t_ghost})
 
 
 def bench(method_name):

@@ -39,11 +39,11 @@ import json
 import math
 import os
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common as C  # noqa: E402
+import turn_protocol  # noqa: E402
 
 NAME = "throughput"
 VARIANTS = ["bgk", "mrt", "mrt+force", "mrt+wale"]
@@ -172,18 +172,9 @@ def serve(a):
     lat.step(2)
     while (getattr(lat, "prefetch", None) or {}).get("origin") in ("untuned", "tuning"):
         lat.step(1)  # 'auto' finishes its trials before any burst is timed
-    print("TURN READY " + json.dumps({"variant": a.serve_variant, "kernel": C.variant_str(lat.variant),
-                                      "prefetch": getattr(lat, "prefetch", None),
-                                      "kokkos": dict(core.kokkos_info())}), flush=True)
-    for line in sys.stdin:
-        words = line.split()
-        if words[:1] == ["run"]:
-            t0 = time.perf_counter()
-            lat.step(int(words[1]))
-            print(f"TURN {time.perf_counter() - t0!r}", flush=True)
-        elif words[:1] == ["quit"]:
-            break
-    print("TURN DONE " + json.dumps({"finite": bool(np.isfinite(lat.velocity()).all())}), flush=True)
+    turn_protocol.serve(lat.step, {"variant": a.serve_variant, "kernel": C.variant_str(lat.variant),
+                                   "prefetch": getattr(lat, "prefetch", None), "kokkos": dict(core.kokkos_info())},
+                        lambda: {"finite": bool(np.isfinite(lat.velocity()).all())})
 
 
 def compare_in_turns(a, threads):
