@@ -146,8 +146,9 @@ struct StreamCollideKernel {
     // f is not needed again once h is formed.
     // (f - feq = g - (feq - w) in the zero-centred storage.)
     // In moment space no feq is formed (MRT); a pack whose covered cells the
-    // solids blend needs feq, and then takes the population form (measured:
-    // feq beside the moment form made the covered packs 3 ms/step slower).
+    // solids blend needs feq, and then takes the population form (feq formed
+    // beside the moment form was no faster there: the blend's cost at 100
+    // blocks, 1 thread, AMD EPYC, 6.0-6.5 against 5.7 ms/step, single runs).
     constexpr bool inMoments = Collision::relaxesInMomentSpace && !WantEquilibrium;
     T h[d3q27::Q], halfSource[d3q27::Q];
     if (!inMoments) equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
