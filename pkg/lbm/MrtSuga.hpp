@@ -128,30 +128,52 @@ struct MrtSuga {
   }
 
   // The collision done in moment space: g holds the zero-centred populations
-  // f - w (+ Fbar/2) of a cell, drho = rho - 1 and rho u its moments. On
-  // return g holds feq - w + (I - M^-1 S M)(f - feq + Fbar/2), as relax()
-  // gives it, without forming feq: the second-order equilibrium has only ten
-  // non-zero moments in the tensor-product basis (D3Q27's quadrature is exact
-  // to degree 5 per axis, so its projections beyond second order vanish):
-  //   T000 = rho, T100 = rho ux, T200 = 3 rho ux^2, T110 = rho ux uy (and
-  //   permutations); M w = T000 = 1 only.
-  // That saves the 27 equilibrium values and 54 additions per cell, and
-  // agrees with the dense reference operator to 1e-13 (tests/test_lbm_mrt.py:
-  // test_collision_matches_dense_reference, test_vectorised_lines_match_...).
-  template <class T>
+  // f - w of a cell, drho = rho - 1, u its velocity (with forcing: + g/2) and
+  // F the force density. On return g holds
+  //   feq - w + (I - M^-1 S M)(f - feq + Fbar/2) + Fbar/2,
+  // as the population form gives it, without forming feq or Fbar: the
+  // second-order equilibrium and Guo's source have only ten non-zero moments
+  // in the tensor-product basis (D3Q27's quadrature is exact to degree 5 per
+  // axis, so their projections beyond second order vanish):
+  //   feq:  T000 = rho, T100 = rho ux, T200 = 3 rho ux^2, T110 = rho ux uy;
+  //   Fbar: T100 = Fx, T200 = 6 ux Fx, T110 = ux Fy + uy Fx (and permutations);
+  //   M w = T000 = 1 only.
+  // That saves 27 equilibrium values (and 27 source values) and their 54 (108)
+  // additions per cell; it agrees with the dense reference operator to 1e-13
+  // (tests/test_lbm_mrt.py: test_collision_matches_dense_reference,
+  // test_vectorised_lines_match_dense_collide_and_stream).
+  template <bool Forcing, class T>
   KOKKOS_FORCEINLINE_FUNCTION static void collideInMomentSpace(T g[d3q27::Q], const T& drho, const T& rho,
-                                                              const T& ux, const T& uy, const T& uz,
+                                                              const T u[3], const T force[3],
                                                               const T& omegaShear, const Rates& r) {
     threePasses(g, Forward());
+    const T& ux = u[0];
+    const T& uy = u[1];
+    const T& uz = u[2];
     const T jx = rho * ux, jy = rho * uy, jz = rho * uz;
-    const int index[10] = {0, 1, 3, 9, 2, 6, 18, 4, 10, 12};
+    constexpr int index[10] = {0, 1, 3, 9, 2, 6, 18, 4, 10, 12};
     const T eq[10] = {drho, jx, jy, jz, Real(3) * jx * ux, Real(3) * jy * uy, Real(3) * jz * uz,
                       jx * uy, jx * uz, jy * uz};
+    T halfSource[10];
+    if constexpr (Forcing) {
+      const T hx = Real(0.5) * force[0], hy = Real(0.5) * force[1], hz = Real(0.5) * force[2];
+      const T zero(Real(0));
+      const T moments[10] = {zero, hx, hy, hz, Real(6) * ux * hx, Real(6) * uy * hy, Real(6) * uz * hz,
+                             ux * hy + uy * hx, ux * hz + uz * hx, uy * hz + uz * hy};
+      ROCKSCOUR_UNROLL
+      for (int k = 0; k < 10; ++k) halfSource[k] = moments[k];
+    }
     ROCKSCOUR_UNROLL
-    for (int k = 4; k < 10; ++k) g[index[k]] -= eq[k];  // 0, 1, 3, 9 are conserved: relaxMoments zeroes them
+    for (int k = 4; k < 10; ++k) {  // 0, 1, 3, 9 are conserved: relaxMoments zeroes them
+      g[index[k]] -= eq[k];
+      if constexpr (Forcing) g[index[k]] += halfSource[k];
+    }
     relaxMoments(g, omegaShear, r);
     ROCKSCOUR_UNROLL
-    for (int k = 0; k < 10; ++k) g[index[k]] += eq[k];
+    for (int k = 0; k < 10; ++k) {
+      g[index[k]] += eq[k];
+      if constexpr (Forcing) g[index[k]] += halfSource[k];
+    }
     threePasses(g, Inverse());
   }
 

@@ -150,20 +150,22 @@ struct StreamCollideKernel {
     // beside the moment form was no faster there: the blend's cost at 100
     // blocks, 1 thread, AMD EPYC, 6.0-6.5 against 5.7 ms/step, single runs).
     constexpr bool inMoments = Collision::relaxesInMomentSpace && !WantEquilibrium;
-    T h[d3q27::Q], halfSource[d3q27::Q];
-    if (!inMoments) equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
-    if (Forcing) {
-      guoSources(ux, uy, uz, Fx, Fy, Fz, uF, halfSource);
-      ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) halfSource[q] *= Real(0.5);
-    }
     if constexpr (inMoments) {
+      T m[d3q27::Q];  // a local array, not fOut: writing through fOut ran MRT 5 % slower
       ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) h[q] = Forcing ? f[q] + halfSource[q] : f[q];
-      Collision::collideInMomentSpace(h, drho, rho, ux, uy, uz, omega, rates);
+      for (int q = 0; q < d3q27::Q; ++q) m[q] = f[q];
+      const T force[3] = {Fx, Fy, Fz};
+      Collision::template collideInMomentSpace<Forcing>(m, drho, rho, u, force, omega, rates);
       ROCKSCOUR_UNROLL
-      for (int q = 0; q < d3q27::Q; ++q) fOut[q] = Forcing ? h[q] + halfSource[q] : h[q];
+      for (int q = 0; q < d3q27::Q; ++q) fOut[q] = m[q];
     } else {
+      T h[d3q27::Q], halfSource[d3q27::Q];
+      equilibriumDeviations(drho, rho, ux, uy, uz, u2, feq);
+      if (Forcing) {
+        guoSources(ux, uy, uz, Fx, Fy, Fz, uF, halfSource);
+        ROCKSCOUR_UNROLL
+        for (int q = 0; q < d3q27::Q; ++q) halfSource[q] *= Real(0.5);
+      }
       ROCKSCOUR_UNROLL
       for (int q = 0; q < d3q27::Q; ++q) {
         h[q] = f[q] - feq[q];
