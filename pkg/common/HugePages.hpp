@@ -1,9 +1,10 @@
 #pragma once
 // Transparent huge pages for the large host arrays (the populations). With
-// Linux's default THP mode "madvise" an allocation gets 2 MiB pages only when
-// it asks, before its pages are first touched; without them the kernel's 54
-// population streams cross a 4 KiB page every 512 doubles each and miss the
-// TLB. numpy asks for every array of 4 MiB or more, so the lbmpy peer had them.
+// Linux's THP mode "madvise" an allocation gets 2 MiB pages only when it
+// asks, before its pages are first touched (numpy asks for its large arrays,
+// so the lbmpy peer has them). The gain measured is small: 4-7 % on 2
+// threads, none on 1 (AMD EPYC, AVX2; pkg/lbm/FluidLattice.cpp); the 54
+// population streams' TLB misses are the likely reason, not a measured one.
 #include <cstddef>
 
 namespace rockscour {
