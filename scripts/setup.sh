@@ -23,7 +23,7 @@ PYTHON=/usr/bin/python3
 APT_PACKAGES=(
     build-essential cmake
     libeigen3-dev pybind11-dev libvtk9-dev
-    python3-dev python3-pytest python3-numpy python3-matplotlib python3-scipy python3-vtk9
+    python3-dev python3-pytest python3-numpy python3-matplotlib python3-scipy python3-vtk9 python3-h5py
     python3-venv python3-pip
     libglpk-dev libqhull-dev libboost-python1.74-dev yade
 )

@@ -17,6 +17,7 @@
 
 #include "pkg/dem/BlockMaterial.hpp"
 #include "pkg/dem/BlockShape.hpp"
+#include "pkg/dem/BlockSystemState.hpp"
 #include "pkg/dem/CgridCollider.hpp"
 #include "pkg/dem/ContactGeometry.hpp"
 #include "pkg/dem/HartContactLaw.hpp"
@@ -158,6 +159,12 @@ class BlockSystem {
   Eigen::Vector3d linearMomentum() const;         // [kg m/s]
   Eigen::Vector3d angularMomentum() const;        // about the origin [kg m^2/s]
   std::vector<Eigen::Vector3d> worldVertices(int block) const;
+
+  // Checkpoints (BlockSystemState.hpp): the state a step carries to the
+  // next, and putting it back into a system built the same way (refused,
+  // naming what differs, before anything is changed).
+  BlockSystemState state() const;
+  void restore(const BlockSystemState& state);
 
  private:
   struct PairState {

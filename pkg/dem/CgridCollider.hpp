@@ -53,6 +53,14 @@ class CgridCollider {
   const PairList& pairs() const { return pairs_; }
   // The bodies were renumbered: the next update() rebuilds.
   void invalidate() { built_ = false; }
+  // The last build (checkpoints): its inflated boxes and pairs, and putting them back.
+  bool built() const { return built_; }
+  const std::vector<Aabb>& builtBoxes() const { return builtBoxes_; }
+  void restoreBuild(std::vector<Aabb> builtBoxes, PairList pairs) {
+    builtBoxes_ = std::move(builtBoxes);
+    pairs_ = std::move(pairs);
+    built_ = true;
+  }
   int rebuilds() const { return rebuilds_; }
   double cellSize() const { return cellSizeUsed_; }
 

@@ -87,6 +87,16 @@ void FluidLattice::clearInflowPatch(int face) {
   inflow_.clear(face, settings_.box);
 }
 
+std::vector<Real> FluidLattice::inflowFluctuation(int face) const {
+  require(face >= 0 && face < numFaces, "face index must be 0..5");
+  return inflow_.fluctuation(face);
+}
+
+void FluidLattice::setInflowFluctuation(int face, const std::vector<Real>& values) {
+  require(face >= 0 && face < numFaces, "face index must be 0..5");
+  inflow_.setFluctuation(face, values);
+}
+
 double FluidLattice::inflowFactor(int face) const {
   require(face >= 0 && face < numFaces, "face index must be 0..5");
   return inflow_.present(face) ? inflow_.schedule(face).factor(double(steps_)) : 1.0;

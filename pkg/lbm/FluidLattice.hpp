@@ -100,6 +100,8 @@ class FluidLattice {
                       const InflowSchedule& schedule, const std::string& where);
   void clearInflowPatch(int face);
   bool hasInflowPatch(int face) const { return inflow_.present(face); }
+  std::vector<Real> inflowFluctuation(int face) const;
+  void setInflowFluctuation(int face, const std::vector<Real>& values);
   // Time factor of face `face`'s patch at the current time.
   double inflowFactor(int face) const;
 

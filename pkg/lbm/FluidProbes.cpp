@@ -74,6 +74,14 @@ void FluidProbe::clear() {
   steps_.clear();
 }
 
+void FluidProbe::restore(const std::vector<long long>& steps, const std::vector<double>& records) {
+  require(records.size() == steps.size() * std::size_t(4 * count_),
+          "probe restore: " + std::to_string(records.size()) + " record values for " + std::to_string(steps.size()) +
+              " samples of " + std::to_string(count_) + " points (4 values each)");
+  steps_ = steps;
+  records_ = records;
+}
+
 FluidStatistics::FluidStatistics(const FluidLattice& fluid, long long every, bool fused)
     : FluidSampler(fluid, every), cells_(fluid.shape().cells()), fused_(fused) {
   mean_ = StatisticsView("statistics_mean", 4, cells_);
@@ -105,6 +113,29 @@ std::vector<double> FluidStatistics::rms() const {
   if (samples_ < 2) return r;
   for (long long i = 0; i < 4 * cells_; ++i) r[i] = std::sqrt(std::max(0.0, h.data()[i]) / double(samples_));
   return r;
+}
+
+std::vector<double> FluidStatistics::squares() const {
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), squares_);
+  return std::vector<double>(h.data(), h.data() + 4 * cells_);
+}
+
+void FluidStatistics::restore(const std::vector<double>& mean, const std::vector<double>& squares,
+                              long long samples, long long firstStep, long long lastStep) {
+  const std::size_t n = std::size_t(4 * cells_);
+  require(mean.size() == n && squares.size() == n,
+          "statistics restore: mean and squares must hold 4 x " + std::to_string(cells_) + " values, got " +
+              std::to_string(mean.size()) + " and " + std::to_string(squares.size()));
+  require(samples >= 0, "statistics restore: samples = " + std::to_string(samples) + " must be >= 0");
+  auto hm = Kokkos::create_mirror_view(mean_);
+  auto hs = Kokkos::create_mirror_view(squares_);
+  std::copy(mean.begin(), mean.end(), hm.data());
+  std::copy(squares.begin(), squares.end(), hs.data());
+  Kokkos::deep_copy(mean_, hm);
+  Kokkos::deep_copy(squares_, hs);
+  samples_ = samples;
+  firstStep_ = firstStep;
+  lastStep_ = lastStep;
 }
 
 void FluidStatistics::reset() {

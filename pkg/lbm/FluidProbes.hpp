@@ -46,6 +46,8 @@ class FluidProbe : public FluidSampler {
   const std::vector<long long>& steps() const { return steps_; }
   const std::vector<double>& records() const { return records_; }  // samples x points x 4
   void clear();
+  // A checkpoint's series back (steps, samples x points x 4 records).
+  void restore(const std::vector<long long>& steps, const std::vector<double>& records);
 
  private:
   long long count_;
@@ -68,6 +70,11 @@ class FluidStatistics : public FluidSampler {
   // (4, cells): pressure (rho - 1)/3, ux, uy, uz [lattice].
   std::vector<double> mean() const;
   std::vector<double> rms() const;  // standard deviation over the samples (0 with fewer than 2)
+  // The accumulated sums of squared deviations (4, cells), which rms() cannot give back bitwise.
+  std::vector<double> squares() const;
+  // A checkpoint's accumulators back (mean and squares (4, cells) as mean() and squares() gave them).
+  void restore(const std::vector<double>& mean, const std::vector<double>& squares, long long samples,
+               long long firstStep, long long lastStep);
   void reset();
 
  private:

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "pkg/common/Require.hpp"
 #include "pkg/lbm/InflowFluctuation.hpp"
@@ -115,6 +116,26 @@ void InflowDrivers::set(int face, const LatticeShape& shape, const std::vector<d
   p.inside = f.inside;
   p.fluctuation = f.fluctuation;
   p.amplitude = Real(s.factor(0));
+}
+
+std::vector<Real> InflowDrivers::fluctuation(int face) const {
+  const Face& f = faces_[face];
+  if (!f.fluctuation.extent(0)) return {};
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f.fluctuation);
+  return std::vector<Real>(h.data(), h.data() + 3 * f.cells);
+}
+
+void InflowDrivers::setFluctuation(int face, const std::vector<Real>& values) {
+  const Face& f = faces_[face];
+  const std::size_t n = f.fluctuation.extent(0) ? std::size_t(3 * f.cells) : 0;
+  if (values.size() != n)
+    throw std::invalid_argument("inflow fluctuation of face " + std::to_string(face) + ": " +
+                                std::to_string(values.size()) + " values given, the patch holds " +
+                                std::to_string(n) + (n ? " (face cells x 3)" : " (it has no fluctuation)"));
+  if (!n) return;
+  auto h = Kokkos::create_mirror_view(f.fluctuation);
+  std::copy(values.begin(), values.end(), h.data());
+  Kokkos::deep_copy(f.fluctuation, h);
 }
 
 void InflowDrivers::clear(int face, BoxBoundaries<Real>& box) {

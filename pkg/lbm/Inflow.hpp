@@ -46,6 +46,10 @@ class InflowDrivers {
   void clear(int face, BoxBoundaries<Real>& box);
   bool present(int face) const { return faces_[face].cells > 0; }
   const InflowSchedule& schedule(int face) const { return faces_[face].schedule; }
+  // The random fluctuation's current value (face cells x 3), empty without
+  // one: the only inflow state a step carries to the next (checkpoints).
+  std::vector<Real> fluctuation(int face) const;
+  void setFluctuation(int face, const std::vector<Real>& values);
 
   // Before the kernel computes step `step` -> step + 1: the factor at the
   // new time, and the fluctuation's next value.

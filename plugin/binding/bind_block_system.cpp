@@ -341,7 +341,41 @@ void bindBlockSystem(py::module_& m) {
            },
            "Contacts of the last step: blocks (A, B), point (overlap centroid, where the force acts) [m], centre "
            "(analytic centre) [m], normal (A to B), depth [m], volume [m^3], area [m^2], normal_force [N], force "
-           "on B [N], bonded, sliding.");
+           "on B [N], bonded, sliding.")
+      .def("state",
+           [](const BlockSystem& s) {
+             const BlockSystemState st = s.state();
+             py::dict d;
+             for (const auto& [name, v] : st.reals) d[py::str("real/" + name)] = py::array_t<double>(py::ssize_t(v.size()), v.data());
+             for (const auto& [name, v] : st.integers)
+               d[py::str("integer/" + name)] = py::array_t<long long>(py::ssize_t(v.size()), v.data());
+             return d;
+           },
+           "Everything a step carries to the next (checkpoints), as flat arrays keyed 'real/NAME' (float64) "
+           "and 'integer/NAME' (int64): block states and the integrator's forces, masses, materials, "
+           "settings, every pair's contact history and warm starts, broken bonds, the collider's last build.")
+      .def("restore_state",
+           [](BlockSystem& s, const py::dict& d) {
+             BlockSystemState st;
+             for (const auto& [key, value] : d) {
+               const std::string k = py::str(key);
+               if (k.rfind("real/", 0) == 0) {
+                 auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+                 if (!a) throw std::invalid_argument("block system state: '" + k + "' is not an array of numbers");
+                 st.reals[k.substr(5)] = std::vector<double>(a.data(), a.data() + a.size());
+               } else if (k.rfind("integer/", 0) == 0) {
+                 auto a = py::array_t<long long, py::array::c_style | py::array::forcecast>::ensure(value);
+                 if (!a) throw std::invalid_argument("block system state: '" + k + "' is not an array of integers");
+                 st.integers[k.substr(8)] = std::vector<long long>(a.data(), a.data() + a.size());
+               } else {
+                 throw std::invalid_argument("block system state: unknown entry '" + k + "'");
+               }
+             }
+             s.restore(st);
+           },
+           py::arg("state"),
+           "Put back a state() into a system built the same way (same shapes and blocks, in the same order); "
+           "refused, naming what differs, before anything changes.");
 }
 
 }  // namespace rockscour::binding

@@ -293,6 +293,16 @@ void bindLbm(py::module_& m) {
            "the patch; face cells numbered by the two other axes, the lower one fastest.")
       .def("clear_inflow_patch", &FluidLattice::clearInflowPatch, py::arg("face"))
       .def("has_inflow_patch", &FluidLattice::hasInflowPatch, py::arg("face"))
+      .def("inflow_fluctuation", [](const FluidLattice& f, int face) {
+             const auto v = f.inflowFluctuation(face);
+             py::array_t<Real> out({py::ssize_t(v.size() / 3), py::ssize_t(3)});
+             std::copy(v.begin(), v.end(), out.mutable_data());
+             return out; }, py::arg("face"),
+           "an inflow patch's random fluctuation now (face cells, 3) [lattice]; (0, 3) without one")
+      .def("set_inflow_fluctuation",
+           [](FluidLattice& f, int face, py::array_t<Real, py::array::c_style | py::array::forcecast> v) {
+             f.setInflowFluctuation(face, std::vector<Real>(v.data(), v.data() + v.size())); },
+           py::arg("face"), py::arg("values"), "restore inflow_fluctuation (checkpoints)")
       .def("inflow_factor", &FluidLattice::inflowFactor, py::arg("face"),
            "time factor (ramp x amplitude table) of a face's inflow patch now")
       .def("attach", &FluidLattice::attach, py::arg("sampler"),
@@ -337,7 +347,12 @@ void bindLbm(py::module_& m) {
         py::array_t<double> out({py::ssize_t(p.pointCount()), py::ssize_t(4)});
         std::copy(v.begin(), v.end(), out.mutable_data());
         return out; }, py::arg("fluid"), "(points, 4) now, not kept")
-      .def("clear", &FluidProbe::clear);
+      .def("clear", &FluidProbe::clear)
+      .def("restore", [](FluidProbe& p, py::array_t<long long, py::array::c_style | py::array::forcecast> steps,
+                         py::array_t<double, py::array::c_style | py::array::forcecast> records) {
+             p.restore(std::vector<long long>(steps.data(), steps.data() + steps.size()),
+                       std::vector<double>(records.data(), records.data() + records.size())); },
+           py::arg("steps"), py::arg("records"), "a checkpoint's series back (steps, records as given)");
   py::class_<FluidStatistics, FluidSampler, std::shared_ptr<FluidStatistics>>(
       m, "FluidStatistics", "Running mean and rms of pressure and velocity per cell (Welford), on the device.")
       .def(py::init([](const FluidLattice& f, long long every, bool fused) {
@@ -361,6 +376,19 @@ void bindLbm(py::module_& m) {
         py::array_t<double> out({py::ssize_t(4), py::ssize_t(v.size() / 4)});
         std::copy(v.begin(), v.end(), out.mutable_data());
         return out; }, "(4, cells) standard deviations [lattice]")
+      .def("squares", [](const FluidStatistics& s) {
+        const auto v = s.squares();
+        py::array_t<double> out({py::ssize_t(4), py::ssize_t(v.size() / 4)});
+        std::copy(v.begin(), v.end(), out.mutable_data());
+        return out; }, "(4, cells) sums of squared deviations (Welford's M2) [lattice]")
+      .def("restore", [](FluidStatistics& s, py::array_t<double, py::array::c_style | py::array::forcecast> mean,
+                         py::array_t<double, py::array::c_style | py::array::forcecast> squares, long long samples,
+                         long long firstStep, long long lastStep) {
+             s.restore(std::vector<double>(mean.data(), mean.data() + mean.size()),
+                       std::vector<double>(squares.data(), squares.data() + squares.size()), samples, firstStep,
+                       lastStep); },
+           py::arg("mean"), py::arg("squares"), py::arg("samples"), py::arg("first_step"), py::arg("last_step"),
+           "a checkpoint's accumulators back (as mean() and squares() gave them)")
       .def("reset", &FluidStatistics::reset);
 
   py::class_<LatticeUnits>(m, "LatticeUnits", "Conversion factors between lattice and SI units.")

@@ -110,5 +110,23 @@ def box_walls(system, material, lo, hi, thickness, lid=False):
     return [add_block(system, slab, material, fixed=True) for slab in box_wall_slabs(lo, hi, thickness, lid)]
 
 
+def _save(system, path):
+    """Save this system's state (blocks, contact history, materials, collider) to ``path``
+    (HDF5, atomically); :meth:`restore` puts it back into a system built the same way."""
+    from . import checkpoint
+    return checkpoint.save(path, blocks=system)
+
+
+def _restore(system, path):
+    """Put back the state saved by :meth:`save` into this system, built as the saved one was
+    (same shapes, materials and blocks in the same order): refused, naming what differs."""
+    from . import checkpoint
+    checkpoint.load(path, blocks=system)
+    return system
+
+
+BlockSystem.save = _save
+BlockSystem.restore = _restore
+
 __all__ = ["ConvexBlock", "BlockSystem", "BlockDivergenceError", "box", "rotation_quaternion",
            "quaternion_product", "rotate", "add_block", "plane_slab", "box_wall_slabs", "plane_wall", "box_walls"]

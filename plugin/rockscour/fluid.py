@@ -120,6 +120,7 @@ class Fluid:
         return fluid
 
     def _build(self, values, spelling, owner):
+        self._construction = (dict(values), spelling, owner)  # what a checkpoint rebuilds it from
         boundaries = values.pop("boundaries", None)
         setup = _core.fluid_setup(values, _physical_faces(boundaries), spelling, owner)
         self.units, self.settings, self.origin = setup.units, setup.settings, tuple(setup.origin)
@@ -128,6 +129,7 @@ class Fluid:
         self.inlets = {face: rule for face, rule in (boundaries or {}).items() if isinstance(rule, Inlet)}
         for face, inlet in self.inlets.items():
             inlet.apply(self, face)
+        self.samplers = []  # Probes and Statistics attached, in order (checkpoints restore them)
         self.statistics_sampler = None  # the Statistics written into the ParaView files
         self._series = {}          # ParaView series: (folder, basename) -> [series, step of its last file]
         self._series_key = None    # the one written last
@@ -167,6 +169,23 @@ class Fluid:
             return _core.HydrodynamicCoupling(self.lattice, self.units, self.origin)
         subsamples = _core.check_parameter("coupling", "subsamples", subsamples, "subsamples")
         return _core.HydrodynamicCoupling(self.lattice, self.units, self.origin, subsamples)
+
+    # -- checkpoints (checkpoint.py) ------------------------------------------
+    def save(self, path):
+        """Save this fluid's state and how it was built (parameters, inlets, probes,
+        statistics) to ``path`` (HDF5, written atomically); :meth:`load` goes on from it."""
+        from . import checkpoint
+        return checkpoint.save(path, fluid=self)
+
+    @classmethod
+    def load(cls, path):
+        """A Fluid rebuilt from a checkpoint, at its saved step: running it on gives, bitwise,
+        what the saved run would have given. Its probes and statistics are in ``samplers``."""
+        from . import checkpoint
+        fluid = checkpoint.load(path).fluid
+        if fluid is None:
+            raise checkpoint.CheckpointError(f"checkpoint {path!r} holds no fluid")
+        return fluid
 
     def momentum(self):
         """Fluid momentum [kg m/s]: the sum of c f over the fluid cells (covered cells included)."""

@@ -63,6 +63,7 @@ class Probe:
                              f"[{origin.tolist()}, {box_hi.tolist()}] m")
         self.core = _core.FluidProbe(fluid.lattice, self._lattice_points, every, name)
         fluid.lattice.attach(self.core)
+        fluid.samplers.append(self)
 
     @property
     def every(self):
@@ -71,6 +72,8 @@ class Probe:
     def detach(self):
         """Stop sampling (the samples taken stay)."""
         self.fluid.lattice.detach(self.core)
+        if self in self.fluid.samplers:
+            self.fluid.samplers.remove(self)
 
     def clear(self):
         self.core.clear()
@@ -159,6 +162,7 @@ class Statistics:
         self.fluid = fluid
         self.core = _core.FluidStatistics(fluid.lattice, _whole(every, "statistics: every"), bool(fused))
         fluid.lattice.attach(self.core)
+        fluid.samplers.append(self)
 
     @property
     def every(self):
@@ -182,6 +186,8 @@ class Statistics:
 
     def detach(self):
         self.fluid.lattice.detach(self.core)
+        if self in self.fluid.samplers:
+            self.fluid.samplers.remove(self)
 
     def _grid(self, values, components):
         nx, ny, nz = self.fluid.shape
