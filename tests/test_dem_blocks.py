@@ -170,3 +170,17 @@ def test_rotation_that_is_not_unit_is_normalised():
     for q in ((0, 0, 0, 0), (np.nan, 1, 0, 0), (1, 0, 0)):
         with pytest.raises(ValueError, match="rotation"):
             blocks.add_block(blocks.BlockSystem(), blocks.box(.1, .1, .1), 0, rotation=q)
+
+
+def test_the_same_corners_in_any_order_give_the_same_block_bit_for_bit():
+    """YADE lists a Polyhedra's corners in an order that changes from run to run;
+    the block built from them (planes, corners, mass properties) must not change."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        p = rng.normal(size=(12, 3))
+        corners = 0.05 * p / np.linalg.norm(p, axis=1)[:, None] + rng.uniform(-1, 1, 3)
+        a = Block.from_vertices(corners)
+        b = Block.from_vertices(corners[rng.permutation(len(corners))])
+        for name in ("normals", "distances", "vertices", "centroid", "inertia"):
+            assert np.array_equal(np.asarray(getattr(a, name)), np.asarray(getattr(b, name))), name
+        assert a.volume == b.volume

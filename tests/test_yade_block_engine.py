@@ -213,7 +213,7 @@ def test_bodies_added_and_erased_mid_run(tmp_path):
     assert r["added_z"] < 0.7 - 0.05 and r["added_z"] > 0.4
 
 
-def test_save_and_load_are_refused_with_a_clear_message(tmp_path):
+def test_plain_save_and_load_are_refused_with_a_clear_message(tmp_path):
     r = run_yade("""
         for how in ('file', 'tmp'):
             O.reset()
@@ -233,7 +233,7 @@ def test_save_and_load_are_refused_with_a_clear_message(tmp_path):
     """, tmp_path)
     print(r)
     for how in ("file", "tmp"):
-        assert "O.load" in r[how] and "not supported" in r[how]
+        assert "O.load" in r[how] and "rockscour.save(path)" in r[how] and "rockscour.load(path)" in r[how]
 
 
 def test_misuse_gets_a_clear_error(tmp_path):

@@ -331,22 +331,26 @@ ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertic
   if (n < 4) refuse("a block needs at least 4 vertices, got " + std::to_string(n));
   for (int i = 0; i < n; ++i)
     if (!vertices[i].allFinite()) refuse("vertex " + std::to_string(i) + " is not finite");
+  // The same corners in another order give the same block, bit for bit: the
+  // mean is summed and Qhull is given the points in lexicographic order (YADE
+  // hands a Polyhedra's corners over in an order that changes from run to run).
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  const auto lexicographic = [&](int a, int b) {
+    return std::lexicographical_compare(vertices[a].data(), vertices[a].data() + 3, vertices[b].data(),
+                                        vertices[b].data() + 3);
+  };
+  std::sort(order.begin(), order.end(), lexicographic);
   // The hull is found about the vertices' mean, then moved back (as in fromPlanes).
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& v : vertices) mean += v;
+  for (int i : order) mean += vertices[i];
   mean /= double(n);
   double far = 0;
   for (const auto& v : vertices) far = std::max(far, v.cwiseAbs().maxCoeff());
   const double roundOff = roundOffOf(far);
   std::vector<Eigen::Vector3d> points(vertices);
   for (auto& p : points) p -= mean;
-  // Coincident vertices, by sorting (n log n): each equal pair is adjacent.
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  const auto lexicographic = [&](int a, int b) {
-    return std::lexicographical_compare(points[a].data(), points[a].data() + 3, points[b].data(), points[b].data() + 3);
-  };
-  std::sort(order.begin(), order.end(), lexicographic);
+  // Coincident vertices: equal ones are adjacent in the sorted order (n log n).
   for (int i = 1; i < n; ++i)
     if (points[order[i]] == points[order[i - 1]])
       refuse("vertices " + std::to_string(std::min(order[i - 1], order[i])) + " and " +
@@ -356,7 +360,9 @@ ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertic
   const double tol = std::max(1e-9 * scale, roundOff);
   std::vector<Eigen::Vector3d> normals;
   std::vector<double> distances;
-  hullPlanes(points, tol, normals, distances);
+  std::vector<Eigen::Vector3d> sortedPoints(n);
+  for (int i = 0; i < n; ++i) sortedPoints[i] = points[order[i]];
+  hullPlanes(sortedPoints, tol, normals, distances);
   if (int(normals.size()) > kMaxPlanesPerBlock)
     refuse("the convex hull of the " + std::to_string(n) + " vertices has " + std::to_string(normals.size()) +
            " faces; a block may have at most " + std::to_string(kMaxPlanesPerBlock) +

@@ -4,6 +4,9 @@
 #include <cstdlib>
 
 #include <Kokkos_Core.hpp>
+#if defined(KOKKOS_ENABLE_OPENMP)
+#include <omp.h>
+#endif
 #include <pybind11/pybind11.h>
 
 #include "pkg/common/MemoryBandwidth.hpp"
@@ -35,7 +38,15 @@ int& liveKokkosObjects() {
 // Kokkos at once: the bindings that YADE engines call hold the GIL.
 static Kokkos::Impl::OpenMPExec* initialisingInstance = nullptr;
 static void useKokkosInThisThread() {
-  if (!Kokkos::Impl::t_openmp_instance) Kokkos::Impl::t_openmp_instance = initialisingInstance;
+  if (Kokkos::Impl::t_openmp_instance) return;
+  Kokkos::Impl::t_openmp_instance = initialisingInstance;
+  // This thread's OpenMP team has worker threads of its own (libgomp keeps a
+  // pool per master thread) whose thread-local hardware ids Kokkos never set:
+  // all 0, so a ScatterView's per-thread copies (the bodies' load sums) were
+  // shared by the threads, a race (seen in YADE on 2 threads: the coupling
+  // loads changed from run to run). Set them as Kokkos::initialize does.
+#pragma omp parallel num_threads(Kokkos::Impl::g_openmp_hardware_max_threads)
+  Kokkos::Impl::t_openmp_hardware_id = omp_get_thread_num();
 }
 #else
 static void useKokkosInThisThread() {}

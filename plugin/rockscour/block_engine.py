@@ -13,8 +13,8 @@ import yade.wrapper as _yw
 
 from . import _core
 from .blocks import quaternion_product, rotate
-from .yade_blocks import BlockMat
-from .yade_engine import BodyGroup, EngineError, PluginEngine, declared, documented
+from .yade_blocks import BlockMat, rockMassTags
+from .yade_engine import BodyGroup, EngineError, PluginEngine, declared, documented, sameObject
 
 O = _yw.Omega()
 
@@ -124,6 +124,33 @@ class BlockEngine(PluginEngine):
         c["bodies"] = np.asarray(self._ids, dtype=int)[c.pop("blocks")].reshape(-1, 2)
         return c
 
+    # -- checkpoints (yade_checkpoint.py) -------------------------------------
+    def _checkpointState(self):
+        """(arrays, meta): the blocks' ids in the engine's order, the time steps it keeps, and
+        its BlockSystem's state (contact history, warm starts, collider)."""
+        from . import checkpoint
+        meta = {"ids": list(self._ids), "lastDt": self._lastDt, "dt": self._dt, "system": None}
+        arrays = {}
+        if self._system is not None:
+            systemArrays, meta["system"] = checkpoint.blocks_part(self._system)
+            arrays = {f"system_{k}": v for k, v in systemArrays.items()}
+        return arrays, meta
+
+    def _restoreCheckpointState(self, arrays, meta):
+        """Take in the bodies of the loaded scene as a first run would, then put the saved
+        state into the BlockSystem built from them."""
+        from . import checkpoint
+        self._syncBodies()
+        if self._ids != meta["ids"]:
+            raise checkpoint.CheckpointError(
+                f"{self.name}: the loaded scene gives the blocks {self._ids[:8]}{'...' if len(self._ids) > 8 else ''}"
+                f" ({len(self._ids)}), the checkpoint {meta['ids'][:8]}{'...' if len(meta['ids']) > 8 else ''} "
+                f"({len(meta['ids'])}): the YADE scene and the engine's state do not belong together")
+        if meta["system"] is not None:
+            saved = {k[len("system_"):]: v for k, v in arrays.items() if k.startswith("system_")}
+            checkpoint.restore_blocks(self._system, saved, meta["system"])
+        self._lastDt, self._dt = meta["lastDt"], meta["dt"]
+
     # -- one run in the scene loop -----------------------------------------
     def _run(self):
         if self.iterPeriod != 1 or self.virtPeriod or self.realPeriod:
@@ -164,7 +191,7 @@ class BlockEngine(PluginEngine):
         live, length = sum(1 for _ in bodies), len(bodies)
         ends = (0, -1) if self._ids else ()
         same = (length >= self._scanned and live == self._live + length - self._scanned
-                and all(self._ids[r] < length and bodies[self._ids[r]] is self._bodies[r] for r in ends))
+                and all(self._ids[r] < length and sameObject(bodies[self._ids[r]], self._bodies[r]) for r in ends))
         changed = False
         if same:
             candidates = range(self._scanned, length)
@@ -186,7 +213,7 @@ class BlockEngine(PluginEngine):
         """Drop the blocks whose body is gone or was replaced (or whose State was)."""
         length = len(bodies)
         keep = [row for row, (i, mine, state) in enumerate(zip(self._ids, self._bodies, self._states))
-                if i < length and bodies[i] is mine and mine.state is state]
+                if i < length and sameObject(bodies[i], mine) and sameObject(mine.state, state)]
         if len(keep) == len(self._ids):
             return False
         self._system.remove_blocks(sorted(set(range(len(self._ids))) - set(keep)))
@@ -230,14 +257,16 @@ class BlockEngine(PluginEngine):
             self._system = _core.BlockSystem(gravity=(0.0, 0.0, 0.0), damping=0.0,
                                              verlet_margin=self.verletMargin, solver=self.solver)
         vertices = np.array([v.__getinitargs__() for v in b.shape.v], dtype=float)
-        faces = getattr(b, "rockscourFaces", None)  # a rock mass block (rockscour.rockMass)
-        key = vertices.tobytes() if faces is None else ("rock mass", i)
+        faces, table = rockMassTags(i, b)  # a rock mass block (rockscour.rockMass), or None
+        # (keyed by the corners in sorted order: YADE lists a Polyhedra's corners in an order that
+        # changes from run to run, and ConvexBlock.from_vertices does not depend on it)
+        key = np.array(sorted(map(tuple, vertices))).tobytes() if faces is None else ("rock mass", i)
         if key not in self._shapes:  # a pile of equal blocks shares one shape
             shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
             if faces is None:
                 index = self._system.add_shape(shape)
             else:
-                index = self._system.add_shape(shape, *self._faceTags(i, b, shape, faces))
+                index = self._system.add_shape(shape, *self._faceTags(i, table, shape, faces))
             self._shapes[key] = (index, *self._system.defined_pose(shape))
         index, offset, turn = self._shapes[key]
         s = b.state
@@ -253,12 +282,11 @@ class BlockEngine(PluginEngine):
         self._dynamic.append(b.dynamic)
         self._frames.append(s, np.asarray(offset), np.asarray(turn))
 
-    def _faceTags(self, i, b, shape, faces):
+    def _faceTags(self, i, table, shape, faces):
         """Joint set and plane of each face of `shape` (in YADE's body frame), from the
         rock mass's tags of the same faces, renumbered so that several rock masses
         in one scene keep their sets and planes apart."""
         normals, kinds, planes = faces
-        table = b.rockscourRockMass
         if id(table) not in self._rockMasses:
             setOffset = sum(len(t.sets) for t, _ in self._rockMasses.values())
             planeOffset = self._planeIds

@@ -150,6 +150,8 @@ def _jsonable(value):
         return value.item()
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
+    if hasattr(value, "__len__") and hasattr(value, "__getitem__"):  # YADE's Vector3 and the like
+        return [_jsonable(value[k]) for k in range(len(value))]
     raise CheckpointError(f"cannot save {value!r} ({type(value).__name__}) in a checkpoint")
 
 

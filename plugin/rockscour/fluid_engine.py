@@ -191,18 +191,48 @@ class FluidEngine(PluginEngine):
         return self.fluid.density()
 
     # -- building the fluid ------------------------------------------------
-    def _build(self):
-        fluidNames = [p.spelled("engine") for p in _core.parameters("fluid")]
-        given = {name: value for name, value in self.__dict__.items() if name in fluidNames}
-        try:
-            fluid = Fluid.from_parameters(given, spelling="engine", owner=self.name)
-        except (ValueError, TypeError, RuntimeError) as e:
-            raise EngineError(f"{self.name} cannot build its fluid: {e}") from None
+    def _build(self, fluid=None):
+        """Build the fluid from the attributes, or adopt ``fluid`` (one a checkpoint rebuilt from them)."""
+        if fluid is None:
+            fluidNames = [p.spelled("engine") for p in _core.parameters("fluid")]
+            given = {name: value for name, value in self.__dict__.items() if name in fluidNames}
+            try:
+                fluid = Fluid.from_parameters(given, spelling="engine", owner=self.name)
+            except (ValueError, TypeError, RuntimeError) as e:
+                raise EngineError(f"{self.name} cannot build its fluid: {e}") from None
         self._fluid = fluid
         self._builtFrom = {name: getattr(self, name) for name, a in attributes(type(self)).items()
                            if not a.changeable}
         if self.coupling:
             self._bodies = CoupledBodies(fluid, self.subsamples, self.couplingMask)
+
+    # -- checkpoints (yade_checkpoint.py) -------------------------------------
+    def _checkpointState(self):
+        """(arrays, meta) of what the engine carries besides its attributes: the fluid,
+        the fluid clock, the output schedule and the loads held between exchanges."""
+        from . import checkpoint
+        meta = {"clockOffset": self._clockOffset, "stepsAfterRun": self._stepsAfterRun,
+                "lastOutputStep": self._lastOutputStep, "fluid": None}
+        arrays = {}
+        if self._fluid is not None:
+            fluidArrays, meta["fluid"] = checkpoint.fluid_part(self._fluid)
+            arrays = {f"fluid_{k}": v for k, v in fluidArrays.items()}
+        if self._bodies is not None:
+            meta["loads"] = [[i, list(f), list(t)] for i, (f, t) in self._bodies._loads.items()]
+            meta["hydrostatic"] = [[i, list(f)] for i, f in self._bodies._hydrostatic.items()]
+        return arrays, meta
+
+    def _restoreCheckpointState(self, arrays, meta):
+        from . import checkpoint
+        if meta["fluid"] is not None:
+            saved = {k[len("fluid_"):]: v for k, v in arrays.items() if k.startswith("fluid_")}
+            self._build(checkpoint.restore_fluid(saved, meta["fluid"]))
+            if self._bodies is not None:
+                self._bodies._loads = {i: (tuple(f), tuple(t)) for i, f, t in meta.get("loads", [])}
+                self._bodies._hydrostatic = {i: tuple(f) for i, f in meta.get("hydrostatic", [])}
+        self._clockOffset = meta["clockOffset"]
+        self._stepsAfterRun = meta["stepsAfterRun"]
+        self._lastOutputStep = meta["lastOutputStep"]
 
     # -- one run in the scene loop -----------------------------------------
     def _run(self):

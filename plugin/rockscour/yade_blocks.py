@@ -118,6 +118,21 @@ class RockMassFaces:
         self.planeCount = 1 + max((max(mass.face_planes(i)) for i in range(len(mass))), default=-1)
 
 
+# Rock-mass face tags of the bodies rockscour.load brought back, by body id: a
+# Python attribute does not stay on a body YADE made itself (YADE makes a new
+# Python wrapper at each access), so they are kept here.
+_LOADED_TAGS = {}
+
+
+def rockMassTags(i, b):
+    """(rockscourFaces, rockscourRockMass) of body ``b`` (id ``i``): its rock mass's
+    face tags (:func:`rockMass`), or (None, None) for a block of no rock mass."""
+    faces = getattr(b, "rockscourFaces", None)
+    if faces is not None:
+        return faces, b.rockscourRockMass
+    return _LOADED_TAGS.get(i, (None, None))
+
+
 def rockMass(mass, material=-1, fixed=None, color=None, wire=False, mask=1):
     """The blocks of a :class:`rockscour.rockmass.RockMass` as YADE bodies,
     for ``O.bodies.append(...)``:

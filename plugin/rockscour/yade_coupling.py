@@ -17,7 +17,7 @@ import numpy as np
 import yade.wrapper as _yw
 
 from . import _core
-from .yade_engine import bodyGroups
+from .yade_engine import bodyGroups, sameObject
 
 O = _yw.Omega()
 
@@ -74,7 +74,7 @@ class CoupledBodies:
 
     def _scanSpheres(self):
         bodies = O.bodies
-        if len(bodies) == self._scanned and all(bodies[i] is b for i, b in self._spheres):
+        if len(bodies) == self._scanned and all(sameObject(bodies[i], b) for i, b in self._spheres):
             return
         self._spheres = [(b.id, b) for b in bodies if b is not None and isinstance(b.shape, _yw.Sphere)
                          and not (self._mask and not (b.mask & self._mask))]

@@ -104,11 +104,18 @@ def setAttributes(obj, kw):
 
 _RESTORED = (
     "a rockscour engine was restored by O.load/O.loadTmp (or copied): YADE saves only its PyRunner part, not "
-    "the plugin's state (block shapes, contact history, fluid populations), so the saved scene cannot be "
-    "resumed. O.save/O.load of scenes with rockscour engines is not supported: rebuild the scene with its "
-    "script (save positions and velocities with your own recorder if you need to restart from them)")
+    "the plugin's state (block materials, contact history, fluid populations), so this scene cannot go on. "
+    "Save with rockscour.save(path) and resume with rockscour.load(path) instead of O.save/O.load: one file "
+    "holds YADE's scene and the engines' state")
 
 _YADE_KEYWORDS = ("label", "dead", "iterPeriod", "ompThreads")
+
+
+def sameObject(a, b):
+    """The same YADE object (body, State...): YADE's == compares the C++ objects. ``is``
+    compares Python wrappers, and YADE makes a new one at each access to an object it
+    made itself (the bodies of O.load)."""
+    return a is not None and b is not None and a == b
 
 
 class BodyGroup:

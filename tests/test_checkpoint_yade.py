@@ -1,0 +1,49 @@
+"""rockscour.save / rockscour.load in YADE (issue 21): a coupled scene (blocks
+sliding on blocks and walls, a sphere, water with LES and statistics, loads held
+over DEM substeps) saved, loaded in a new YADE process and run on is bitwise the
+run that never stopped, on 1 and 2 threads; wrong files are refused."""
+import os
+
+import pytest
+
+from helpers_yade import needs_yade, run_yade
+
+pytestmark = needs_yade
+
+SCENE = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "yade_checkpoint_scene.py")).read()
+
+
+def scene(mode, steps, path, tmp_path, threads):
+    return run_yade(f"MODE = {mode!r}; STEPS = {steps}; PATH = {str(path)!r}\n" + SCENE, tmp_path, threads=threads)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_coupled_scene_saved_and_loaded_in_a_new_yade_is_bitwise_the_straight_run(tmp_path, threads):
+    path, steps = tmp_path / "scene.h5", 1000
+    straight = scene("straight", steps, path, tmp_path, threads)["final"]
+    saved = scene("save", steps, path, tmp_path, threads)
+    resumed = scene("resume", steps, path, tmp_path, threads)["final"]
+    print(f"{threads} thread(s): at the save {saved['at_save']}; after {2 * steps} steps {straight}")
+    at_save = saved["at_save"]
+    assert at_save["contacts"] > 0 and at_save["sliding"] > 0 and at_save["coupled"] == 7
+    assert straight == saved["final"] == resumed
+
+
+def test_plain_yade_files_and_damaged_checkpoints_are_refused(tmp_path):
+    r = run_yade(f"""
+import rockscour
+MODE = 'none'
+""" + SCENE.split("if MODE ==")[0] + f"""
+build()
+O.run(20, True)
+O.save('plain.yade')
+report(plain=failure(lambda: rockscour.load('plain.yade')))
+rockscour.checkpoint.save('fluid.h5', fluid=O.engines[2].fluid)
+report(standalone=failure(lambda: rockscour.load('fluid.h5')))
+rockscour.save('scene.h5')
+O.load('plain.yade')
+report(stepped=failure(lambda: O.run(1, True)))
+""", tmp_path)
+    assert "not a readable HDF5 file" in r["plain"]
+    assert "holds no YADE scene" in r["standalone"] and "rockscour.checkpoint.load" in r["standalone"]
+    assert "rockscour.save(path)" in r["stepped"] and "rockscour.load(path)" in r["stepped"]
