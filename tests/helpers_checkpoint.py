@@ -14,7 +14,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 
 import numpy as np  # noqa: E402
 
-from rockscour import Fluid, Inlet, Rectangle, blocks, checkpoint, kokkos_info  # noqa: E402
+from helpers_threads import thrown_pile  # noqa: E402
+from rockscour import Fluid, Inlet, Rectangle, checkpoint, kokkos_info  # noqa: E402
 
 
 def digest(a):
@@ -47,19 +48,8 @@ def fluid_digests(fluid):
 
 
 def pile():
-    """40 random blocks thrown into a box: impacts, friction (sliding), rotation."""
-    rng = np.random.default_rng(11)
-    system = blocks.BlockSystem(damping=0.3)
-    mat = system.add_material(normal_stiffness=1e9, shear_stiffness=5e8, friction_angle=0.35, normal_damping=0.3)
-    blocks.box_walls(system, mat, (0, 0, 0), (0.5, 0.5, 1.0), 0.05)
-    for k in range(40):
-        p = rng.normal(size=(10, 3))
-        corners = 0.04 * p / np.linalg.norm(p, axis=1)[:, None]
-        centre = (0.08 + 0.11 * (k % 4), 0.08 + 0.11 * (k // 4 % 4), 0.06 + 0.1 * (k // 16))
-        blocks.add_block(system, blocks.ConvexBlock.from_vertices(corners), mat, offset=centre,
-                         velocity=rng.normal(size=3) * 0.3)
-    system.time_step = 0.5 * system.critical_time_step
-    return system
+    """40 random blocks thrown into a box (helpers_threads' pile), friction 20 degrees: they slide."""
+    return thrown_pile(friction_angle=0.35)
 
 
 def pile_digests(system):

@@ -63,12 +63,13 @@ def run(scene_name, threads):
     return result
 
 
-def blocks_run(steps):
-    """40 random blocks dropped into a box: contacts, friction, rotation."""
+def thrown_pile(**material):
+    """40 random blocks thrown into a box (contacts, friction, rotation); ``material``:
+    more keywords of add_material."""
     from rockscour import blocks
     rng = np.random.default_rng(11)
     system = blocks.BlockSystem(damping=0.3)
-    mat = system.add_material(normal_stiffness=1e9, shear_stiffness=5e8, normal_damping=0.3)
+    mat = system.add_material(normal_stiffness=1e9, shear_stiffness=5e8, normal_damping=0.3, **material)
     blocks.box_walls(system, mat, (0, 0, 0), (0.5, 0.5, 1.0), 0.05)
     for k in range(40):
         p = rng.normal(size=(10, 3))
@@ -77,6 +78,11 @@ def blocks_run(steps):
         blocks.add_block(system, blocks.ConvexBlock.from_vertices(corners), mat, offset=centre,
                          velocity=rng.normal(size=3) * 0.3)
     system.time_step = 0.5 * system.critical_time_step
+    return system
+
+
+def blocks_run(steps):
+    system = thrown_pile()
     initial = digest(system.positions)
     system.step(steps)
     state = np.hstack([system.positions, system.orientations, system.velocities, system.angular_velocities])
