@@ -44,6 +44,6 @@ rockscour.save('scene.h5')
 O.load('plain.yade')
 report(stepped=failure(lambda: O.run(1, True)))
 """, tmp_path)
-    assert "not a readable HDF5 file" in r["plain"]
+    assert "is a file of YADE's O.save" in r["plain"] and "rockscour.save(path)" in r["plain"]
     assert "holds no YADE scene" in r["standalone"] and "rockscour.checkpoint.load" in r["standalone"]
     assert "rockscour.save(path)" in r["stepped"] and "rockscour.load(path)" in r["stepped"]

@@ -104,6 +104,17 @@ def _restore_materials(arrays, meta):
                                arrays[f"faces_{body}_planes"].tolist()), tables[k])
 
 
+def _looks_like_yade_file(path):
+    """YADE's O.save writes boost archives: XML (plain or compressed) or binary."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64)
+    except OSError:
+        return False
+    return (head.startswith((b"<?xml", b"BZh", b"\x1f\x8b")) or b"serialization::archive" in head
+            or os.fspath(path).endswith((".yade", ".xml", ".bz2", ".gz")))
+
+
 def save(path):
     """Save the YADE scene and every rockscour engine's state in ``path`` (written to a
     temporary file and renamed: a process killed meanwhile leaves the last good one)."""
@@ -131,7 +142,15 @@ def load(path):
     """Load a scene saved by :func:`save`: YADE's O.load of its scene, then its
     rockscour engines rebuilt with their attributes and state, in their places
     in O.engines. Refused, naming the reason, for a file of another kind."""
-    parts = checkpoint.read(path)
+    try:
+        parts = checkpoint.read(path)
+    except CheckpointError:
+        if _looks_like_yade_file(path):
+            raise CheckpointError(
+                f"{os.fspath(path)!r} is a file of YADE's O.save: it holds no rockscour engine state (YADE keeps "
+                f"only their PyRunner part), so its scene cannot go on. Save with rockscour.save(path) and load "
+                f"with rockscour.load(path)") from None
+        raise
     if "yade" not in parts:
         raise CheckpointError(f"checkpoint {os.fspath(path)!r} holds no YADE scene (saved by rockscour.checkpoint."
                               f"save, not rockscour.save): use rockscour.checkpoint.load")
