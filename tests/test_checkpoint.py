@@ -170,8 +170,10 @@ def test_a_block_system_that_differs_from_the_saved_one_is_refused(tmp_path):
                          offset=(0.1 + 0.01 * k, 0.2, 0.5))
     with pytest.raises(CheckpointError, match="shape 5 differs from the checkpoint"):
         other.restore(path)
-    unchanged = scenes.pile()
-    before = unchanged.state()
-    with pytest.raises(CheckpointError):
-        fewer.restore(path)
-    assert all(np.array_equal(before[k], v) for k, v in unchanged.state().items())
+    # refused restores change nothing: one refused early (block count), one late (shape 5's planes)
+    for refused_system in (fewer, other):
+        before = refused_system.state()
+        with pytest.raises(CheckpointError):
+            refused_system.restore(path)
+        after = refused_system.state()
+        assert before.keys() == after.keys() and all(np.array_equal(before[k], after[k]) for k in before)

@@ -13,19 +13,23 @@ pytestmark = needs_yade
 SCENE = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "yade_checkpoint_scene.py")).read()
 
 
-def scene(mode, steps, path, tmp_path, threads):
-    return run_yade(f"MODE = {mode!r}; STEPS = {steps}; PATH = {str(path)!r}\n" + SCENE, tmp_path, threads=threads)
+def scene(mode, steps, path, tmp_path, threads, erase=False):
+    return run_yade(f"MODE = {mode!r}; STEPS = {steps}; PATH = {str(path)!r}; ERASE = {erase}\n" + SCENE, tmp_path,
+                    threads=threads)
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_coupled_scene_saved_and_loaded_in_a_new_yade_is_bitwise_the_straight_run(tmp_path, threads):
+@pytest.mark.parametrize("threads, erase", [(1, False), (2, False), (1, True)])
+def test_coupled_scene_saved_and_loaded_in_a_new_yade_is_bitwise_the_straight_run(tmp_path, threads, erase):
     path, steps = tmp_path / "scene.h5", 1000
-    straight = scene("straight", steps, path, tmp_path, threads)["final"]
-    saved = scene("save", steps, path, tmp_path, threads)
-    resumed = scene("resume", steps, path, tmp_path, threads)["final"]
-    print(f"{threads} thread(s): at the save {saved['at_save']}; after {2 * steps} steps {straight}")
+    straight = scene("straight", steps, path, tmp_path, threads, erase)["final"]
+    saved = scene("save", steps, path, tmp_path, threads, erase)
+    resumed = scene("resume", steps, path, tmp_path, threads, erase)["final"]
+    print(f"{threads} thread(s), a block erased: {erase}; at the save {saved['at_save']}; after {2 * steps} "
+          f"steps {straight}")
     at_save = saved["at_save"]
-    assert at_save["contacts"] > 0 and at_save["sliding"] > 0 and at_save["coupled"] == 7
+    assert at_save["contacts"] > 0 and at_save["coupled"] == (6 if erase else 7)
+    if not erase:
+        assert at_save["sliding"] > 0
     assert straight == saved["final"] == resumed
 
 
@@ -41,9 +45,22 @@ report(plain=failure(lambda: rockscour.load('plain.yade')))
 rockscour.checkpoint.save('fluid.h5', fluid=O.engines[2].fluid)
 report(standalone=failure(lambda: rockscour.load('fluid.h5')))
 rockscour.save('scene.h5')
+report(elsewhere=failure(lambda: rockscour.checkpoint.load('scene.h5')))
+import h5py
+with h5py.File('scene.h5', 'r') as f:
+    offset = f['yade/scene'].id.get_offset()
+with open('scene.h5', 'r+b') as f:
+    f.seek(offset + 100)
+    byte = f.read(1)
+    f.seek(offset + 100)
+    f.write(bytes([byte[0] ^ 1]))
+report(damaged=failure(lambda: rockscour.load('scene.h5')), bodies=len(O.bodies))
+O.run(1, True)  # the scene in memory was not touched by the refused load
 O.load('plain.yade')
 report(stepped=failure(lambda: O.run(1, True)))
 """, tmp_path)
     assert "is a file of YADE's O.save" in r["plain"] and "rockscour.save(path)" in r["plain"]
     assert "holds no YADE scene" in r["standalone"] and "rockscour.checkpoint.load" in r["standalone"]
+    assert "holds a YADE scene" in r["elsewhere"] and "rockscour.load" in r["elsewhere"]
+    assert "corrupted: 'yade/scene'" in r["damaged"] and r["bodies"] == 12
     assert "rockscour.save(path)" in r["stepped"] and "rockscour.load(path)" in r["stepped"]

@@ -1,5 +1,6 @@
 # A coupled YADE scene for tests/test_checkpoint_yade.py (run by yade -n -x with
-# MODE, STEPS, PATH defined before this text): blocks and a sphere fall into
+# MODE, STEPS, PATH, ERASE defined before this text; ERASE: a block is erased
+# half-way, so the BlockSystem keeps a shape no body has): blocks and a sphere fall into
 # water in a walled box and slide on each other; the FluidEngine couples them
 # (buoyancy, held loads over DEM substeps), statistics run on the fluid.
 import hashlib
@@ -46,7 +47,10 @@ if MODE == "resume":
     rockscour.load(PATH)
 else:
     build()
-    O.run(STEPS, True)
+    O.run(STEPS // 2, True)
+    if ERASE:
+        O.bodies.erase(7)  # a block (walls 0-4, blocks 5-10, the sphere 11)
+    O.run(STEPS - STEPS // 2, True)
     if MODE == "save":
         report(at_save=state())
         rockscour.save(PATH)

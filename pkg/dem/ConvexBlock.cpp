@@ -334,23 +334,27 @@ ConvexBlock ConvexBlock::fromVertices(const std::vector<Eigen::Vector3d>& vertic
   // The same corners in another order give the same block, bit for bit: the
   // mean is summed and Qhull is given the points in lexicographic order (YADE
   // hands a Polyhedra's corners over in an order that changes from run to run).
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  const auto lexicographic = [&](int a, int b) {
-    return std::lexicographical_compare(vertices[a].data(), vertices[a].data() + 3, vertices[b].data(),
-                                        vertices[b].data() + 3);
+  const auto lexicographic = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
   };
-  std::sort(order.begin(), order.end(), lexicographic);
+  const auto sortedOrder = [&](const std::vector<Eigen::Vector3d>& p) {
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return lexicographic(p[a], p[b]); });
+    return order;
+  };
   // The hull is found about the vertices' mean, then moved back (as in fromPlanes).
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (int i : order) mean += vertices[i];
+  for (int i : sortedOrder(vertices)) mean += vertices[i];
   mean /= double(n);
   double far = 0;
   for (const auto& v : vertices) far = std::max(far, v.cwiseAbs().maxCoeff());
   const double roundOff = roundOffOf(far);
   std::vector<Eigen::Vector3d> points(vertices);
   for (auto& p : points) p -= mean;
-  // Coincident vertices: equal ones are adjacent in the sorted order (n log n).
+  // Coincident vertices (after the shift, as Qhull sees them): equal ones are
+  // adjacent in the sorted order (n log n).
+  const std::vector<int> order = sortedOrder(points);
   for (int i = 1; i < n; ++i)
     if (points[order[i]] == points[order[i - 1]])
       refuse("vertices " + std::to_string(std::min(order[i - 1], order[i])) + " and " +

@@ -62,6 +62,8 @@ class BlockEngine(PluginEngine):
         self._live = 0                         # bodies alive in O.bodies then
         self._materials = {}                   # id(BlockMat) -> (index, BlockMat, parameters)
         self._shapes = {}                      # vertex bytes -> (shape index, offset, turn)
+        self._shapeInputs = []                 # per shape index: (key, corners in YADE's frame, face tags or None)
+        self._strengths = None                 # (sets, intact) last given to set_joint_strengths
         self._dt = None
         self._lastDt = None
         self._rockMasses = {}                  # id(RockMassFaces) -> (it, (set offset, plane id offset))
@@ -125,30 +127,79 @@ class BlockEngine(PluginEngine):
         return c
 
     # -- checkpoints (yade_checkpoint.py) -------------------------------------
-    def _checkpointState(self):
-        """(arrays, meta): the blocks' ids in the engine's order, the time steps it keeps, and
-        its BlockSystem's state (contact history, warm starts, collider)."""
+    def _checkpointState(self, scene):
+        """(arrays, meta): the blocks' ids in the engine's order, its bookkeeping (every shape's
+        corners and face tags, the materials and rock masses in the BlockSystem's order: blocks
+        erased since keep theirs there), the time steps it keeps and the BlockSystem's state.
+        ``scene``: the checkpoint's indices of the BlockMats and rock-mass tables."""
         from . import checkpoint
-        meta = {"ids": list(self._ids), "lastDt": self._lastDt, "dt": self._dt, "system": None}
-        arrays = {}
+        arrays = {f"shape_{k}": vertices for k, (_, vertices, _) in enumerate(self._shapeInputs)}
+        meta = {"ids": list(self._ids), "lastDt": self._lastDt, "dt": self._dt, "scanned": self._scanned,
+                "live": self._live, "planeIds": self._planeIds, "system": None,
+                "shapes": [{"rockMassBody": key[1] if isinstance(key, tuple) else None,
+                            "tags": None if tags is None else [list(map(int, t)) for t in tags]}
+                           for key, _, tags in self._shapeInputs],
+                "strengths": checkpoint._jsonable(self._strengths),
+                "materials": [[index, scene["materials"].get(id(mat)), parameters]
+                              for index, mat, parameters in sorted(self._materials.values(), key=lambda v: v[0])],
+                "rockMasses": [{"table": scene["tables"].get(id(t)), "offsets": list(offsets),
+                                "sets": checkpoint._jsonable(t.sets), "intact": checkpoint._jsonable(t.intact),
+                                "planeCount": t.planeCount} for t, offsets in self._rockMasses.values()]}
         if self._system is not None:
             systemArrays, meta["system"] = checkpoint.blocks_part(self._system)
-            arrays = {f"system_{k}": v for k, v in systemArrays.items()}
+            arrays.update({f"system_{k}": v for k, v in systemArrays.items()})
         return arrays, meta
 
-    def _restoreCheckpointState(self, arrays, meta):
-        """Take in the bodies of the loaded scene as a first run would, then put the saved
-        state into the BlockSystem built from them."""
+    def _restoreCheckpointState(self, arrays, meta, scene):
+        """The engine as it was: its BlockSystem rebuilt in the saved order (shapes, strengths,
+        materials, then the blocks of ``meta['ids']`` from the loaded bodies) and its state put
+        back. ``scene``: the BlockMats and rock-mass tables the checkpoint brought back."""
         from . import checkpoint
-        self._syncBodies()
-        if self._ids != meta["ids"]:
-            raise checkpoint.CheckpointError(
-                f"{self.name}: the loaded scene gives the blocks {self._ids[:8]}{'...' if len(self._ids) > 8 else ''}"
-                f" ({len(self._ids)}), the checkpoint {meta['ids'][:8]}{'...' if len(meta['ids']) > 8 else ''} "
-                f"({len(meta['ids'])}): the YADE scene and the engine's state do not belong together")
-        if meta["system"] is not None:
-            saved = {k[len("system_"):]: v for k, v in arrays.items() if k.startswith("system_")}
+        from .yade_blocks import RockMassFaces
+        if meta["system"] is None:
+            return
+        self._newSystem()
+        for k, entry in enumerate(meta["shapes"]):
+            vertices = arrays[f"shape_{k}"]
+            tags = None if entry["tags"] is None else tuple(entry["tags"])
+            self._addShape(_shapeKey(vertices, entry["rockMassBody"]), vertices,
+                           _core.ConvexBlock.from_vertices(vertices), tags)
+        if meta["strengths"] is not None:
+            sets, intact = meta["strengths"]
+            self._strengths = ([tuple(s) for s in sets], tuple(intact))
+            self._system.set_joint_strengths(*self._strengths)
+        for index, k, parameters in meta["materials"]:
+            mat = scene["materials"][k] if k is not None else _RetiredMaterial(parameters)
+            if self._system.add_material(**parameters) != index:
+                raise checkpoint.CheckpointError(f"{self.name}: material {index} came back out of order")
+            self._materials[id(mat)] = (index, mat, parameters)
+        for entry in meta["rockMasses"]:
+            if entry["table"] is not None:
+                table = scene["tables"][entry["table"]]
+            else:  # the rock mass's bodies are all gone
+                table = RockMassFaces.__new__(RockMassFaces)
+                table.sets = [tuple(s) for s in entry["sets"]]
+                table.intact, table.planeCount = tuple(entry["intact"]), entry["planeCount"]
+            self._rockMasses[id(table)] = (table, tuple(entry["offsets"]))
+        self._planeIds = meta["planeIds"]
+        blocks = arrays["system_integer_blocks"].reshape(-1, 3)  # shape, material, fixed per block
+        shapes = sorted(self._shapes.values(), key=lambda v: v[0])
+        bodies = O.bodies
+        for row, i in enumerate(meta["ids"]):
+            b = bodies[i] if i < len(bodies) else None
+            if b is None or not isinstance(b.shape, _yw.Polyhedra) or not isinstance(b.mat, BlockMat):
+                raise checkpoint.CheckpointError(f"{self.name}: body {i}, block {row} of the checkpoint, is not a "
+                                                 f"block in the loaded scene: the scene and the engine's state do "
+                                                 f"not belong together")
+            self._appendBlock(i, b, shapes[int(blocks[row, 0])], int(blocks[row, 1]))
+        if self._ids:
+            self._system.set_block_ids(self._ids)
+        saved = {k[len("system_"):]: v for k, v in arrays.items() if k.startswith("system_")}
+        try:
             checkpoint.restore_blocks(self._system, saved, meta["system"])
+        except checkpoint.CheckpointError as e:
+            raise checkpoint.CheckpointError(f"{self.name}: {e}") from None
+        self._scanned, self._live = meta["scanned"], meta["live"]
         self._lastDt, self._dt = meta["lastDt"], meta["dt"]
 
     # -- one run in the scene loop -----------------------------------------
@@ -252,30 +303,36 @@ class BlockEngine(PluginEngine):
                               f"material: give it a rockscour BlockMat (block(..., material=BlockMat(...))), "
                               f"or a mask outside {self.name}.mask")
 
+    def _newSystem(self):
+        self._system = _core.BlockSystem(gravity=(0.0, 0.0, 0.0), damping=0.0, verlet_margin=self.verletMargin,
+                                         solver=self.solver)
+
     def _addBlock(self, i, b):
         if self._system is None:
-            self._system = _core.BlockSystem(gravity=(0.0, 0.0, 0.0), damping=0.0,
-                                             verlet_margin=self.verletMargin, solver=self.solver)
+            self._newSystem()
         vertices = np.array([v.__getinitargs__() for v in b.shape.v], dtype=float)
         faces, table = rockMassTags(i, b)  # a rock mass block (rockscour.rockMass), or None
-        # (keyed by the corners in sorted order: YADE lists a Polyhedra's corners in an order that
-        # changes from run to run, and ConvexBlock.from_vertices does not depend on it)
-        key = np.array(sorted(map(tuple, vertices))).tobytes() if faces is None else ("rock mass", i)
+        key = _shapeKey(vertices, None if faces is None else i)
         if key not in self._shapes:  # a pile of equal blocks shares one shape
             shape = _core.ConvexBlock.from_vertices(vertices)  # in YADE's body frame
-            if faces is None:
-                index = self._system.add_shape(shape)
-            else:
-                index = self._system.add_shape(shape, *self._faceTags(i, table, shape, faces))
-            self._shapes[key] = (index, *self._system.defined_pose(shape))
-        index, offset, turn = self._shapes[key]
+            self._addShape(key, vertices, shape, None if faces is None else self._faceTags(i, table, shape, faces))
+        self._appendBlock(i, b, self._shapes[key], self._materialIndex(b.mat))
+
+    def _addShape(self, key, vertices, shape, tags):
+        index = self._system.add_shape(shape) if tags is None else self._system.add_shape(shape, *tags)
+        self._shapes[key] = (index, *self._system.defined_pose(shape))
+        self._shapeInputs.append((key, vertices, tags))
+
+    def _appendBlock(self, i, b, shape, material):
+        """Block of body ``b`` (id ``i``): ``shape`` its (index, offset, turn), ``material`` its index."""
+        index, offset, turn = shape
         s = b.state
         pos, ori = np.array(s.pos.__getinitargs__()), np.array(s.ori.__getinitargs__())
         angVel = np.array(s.angVel.__getinitargs__())
         centroid = pos + rotate(ori, offset)
-        self._system.add_block(index, self._materialIndex(b.mat), centroid,
-                               quaternion_product(ori, turn), np.array(s.vel.__getinitargs__())
-                               + np.cross(angVel, centroid - pos), angVel, not b.dynamic)
+        self._system.add_block(index, material, centroid, quaternion_product(ori, turn),
+                               np.array(s.vel.__getinitargs__()) + np.cross(angVel, centroid - pos), angVel,
+                               not b.dynamic)
         self._ids.append(i)
         self._bodies.append(b)
         self._states.append(s)
@@ -298,6 +355,7 @@ class BlockEngine(PluginEngine):
             self._planeIds += table.planeCount
             sets = [s for t, _ in self._rockMasses.values() for s in t.sets]
             self._system.set_joint_strengths(sets, table.intact)
+            self._strengths = (sets, table.intact)
         setOffset, planeOffset = self._rockMasses[id(table)][1]
         normals = np.asarray(normals)
         outKinds, outPlanes = [], []
@@ -361,6 +419,26 @@ class BlockEngine(PluginEngine):
                                   f"Polyhedra contacts would act on the blocks as well (forces counted twice); "
                                   f"remove those functors, or keep YADE's Polyhedra on bodies outside "
                                   f"{self.name}.mask")
+
+
+def _shapeKey(vertices, rockMassBody=None):
+    """What equal blocks share a shape by: the corners in sorted order (YADE lists a Polyhedra's
+    corners in an order that changes from run to run, and ConvexBlock.from_vertices does not
+    depend on it); a rock mass block's shape is its own (its faces carry their joint sets)."""
+    if rockMassBody is not None:
+        return ("rock mass", rockMassBody)
+    return np.array(sorted(map(tuple, vertices))).tobytes()
+
+
+class _RetiredMaterial:
+    """A material of blocks erased before a checkpoint (no body holds it any more): its
+    parameters, for the BlockSystem's material order."""
+
+    def __init__(self, parameters):
+        self._parameters, self.label = dict(parameters), "(blocks erased before the checkpoint)"
+
+    def parameters(self):
+        return dict(self._parameters)
 
 
 __all__ = ["BlockEngine"]

@@ -24,6 +24,7 @@ the block or shape.
 import hashlib
 import json
 import os
+import tempfile
 
 import numpy as np
 
@@ -62,7 +63,11 @@ def write(path, parts):
     h5py = _h5py()
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    temporary = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.partial")
+    try:
+        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".partial")
+        os.close(handle)
+    except OSError as e:
+        raise CheckpointError(f"checkpoint {path!r} cannot be written in {folder!r}: {e.strerror}") from None
     digests = {}
     try:
         with h5py.File(temporary, "w") as f:
@@ -83,9 +88,11 @@ def write(path, parts):
             os.fsync(directory)
         finally:
             os.close(directory)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(temporary):
             os.remove(temporary)
+        if isinstance(e, OSError):  # disk full, permissions...: named by the checkpoint, not the temporary file
+            raise CheckpointError(f"checkpoint {path!r} could not be written: {e}") from None
         raise
     return path
 
@@ -157,7 +164,7 @@ def _jsonable(value):
 
 def fluid_part(fluid):
     """(arrays, meta) of a Fluid: how it was built, and its state now."""
-    from .inlets import Circle, Ellipse, Inlet, Rectangle
+    from .inlets import FACES, Circle, Ellipse, Inlet
     values, spelling, owner = fluid._construction
     lattice = fluid.lattice
     arrays = {"populations": lattice.populations(True)}
@@ -184,7 +191,6 @@ def fluid_part(fluid):
         if not isinstance(profile, str):  # a callable or an array: the velocities it gave the face cells
             arrays[f"inlet_profile_{face}"] = rule.face_velocity(fluid, face)[0]
             profile = None
-        from .inlets import FACES
         fluctuation = lattice.inflow_fluctuation(FACES.index(face))
         if fluctuation.size:
             arrays[f"inlet_fluctuation_{face}"] = fluctuation
@@ -219,7 +225,7 @@ def restore_fluid(arrays, meta):
     """A new Fluid from fluid_part's (arrays, meta), at the saved step."""
     from .fluid import Fluid
     from .inlets import FACES, Circle, Ellipse, Inlet, Rectangle
-    from .probes import Probe, Statistics
+    from .probes import Probe
     boundaries = {}
     for face, entry in meta["boundaries"].items():
         if "rule" in entry:
@@ -229,8 +235,8 @@ def restore_fluid(arrays, meta):
         d = dict(entry["inlet"])
         patch = d.pop("patch")
         if patch is not None:
-            kind = patch.pop("kind")
-            patch = {"circle": Circle, "ellipse": Ellipse, "rectangle": Rectangle}[kind](**patch)
+            patch = dict(patch)
+            patch = {"circle": Circle, "ellipse": Ellipse, "rectangle": Rectangle}[patch.pop("kind")](**patch)
         if d["profile"] is None:
             d["profile"] = arrays[f"inlet_profile_{face}"]
         if isinstance(d["outside"], list):
@@ -267,7 +273,7 @@ def restore_fluid(arrays, meta):
 def blocks_part(system):
     state = system.state()
     arrays = {key.replace("/", "_", 1): value for key, value in state.items()}
-    return arrays, {"keys": sorted(state), "blocks": len(system), "iteration": int(system.iteration)}
+    return arrays, {"keys": sorted(state)}
 
 
 def restore_blocks(system, arrays, meta):
@@ -304,6 +310,9 @@ def load(path, blocks=None):
     ``blocks``, a BlockSystem built as the saved one was. A checkpoint with blocks
     and no ``blocks`` given, or the reverse, is refused."""
     parts = read(path)
+    if "yade" in parts:
+        raise CheckpointError(f"checkpoint {os.fspath(path)!r} holds a YADE scene (saved by rockscour.save): load "
+                              f"it inside YADE with rockscour.load")
     if ("blocks" in parts) != (blocks is not None):
         raise CheckpointError(
             f"checkpoint {os.fspath(path)!r} " + ("holds a block system: pass blocks=, the system rebuilt as the "
@@ -312,4 +321,4 @@ def load(path, blocks=None):
     fluid = restore_fluid(*parts["fluid"]) if "fluid" in parts else None
     if blocks is not None:
         restore_blocks(blocks, *parts["blocks"])
-    return Checkpoint(os.fspath(path), fluid, blocks if blocks is not None else None)
+    return Checkpoint(os.fspath(path), fluid, blocks)

@@ -182,10 +182,10 @@ class Fluid:
         """A Fluid rebuilt from a checkpoint, at its saved step: running it on gives, bitwise,
         what the saved run would have given. Its probes and statistics are in ``samplers``."""
         from . import checkpoint
-        fluid = checkpoint.load(path).fluid
-        if fluid is None:
+        parts = checkpoint.read(path)  # (a block system saved beside it is left for BlockSystem.restore)
+        if "fluid" not in parts:
             raise checkpoint.CheckpointError(f"checkpoint {path!r} holds no fluid")
-        return fluid
+        return checkpoint.restore_fluid(*parts["fluid"])
 
     def momentum(self):
         """Fluid momentum [kg m/s]: the sum of c f over the fluid cells (covered cells included)."""

@@ -207,29 +207,31 @@ class FluidEngine(PluginEngine):
             self._bodies = CoupledBodies(fluid, self.subsamples, self.couplingMask)
 
     # -- checkpoints (yade_checkpoint.py) -------------------------------------
-    def _checkpointState(self):
-        """(arrays, meta) of what the engine carries besides its attributes: the fluid,
-        the fluid clock, the output schedule and the loads held between exchanges."""
+    def _checkpointState(self, scene=None):
+        """(arrays, meta) of what the engine carries besides its attributes: the fluid (built
+        now if it is not yet: its boundaries, inlets included, are saved with it), the fluid
+        clock, the output schedule and the loads held between exchanges."""
         from . import checkpoint
         meta = {"clockOffset": self._clockOffset, "stepsAfterRun": self._stepsAfterRun,
-                "lastOutputStep": self._lastOutputStep, "fluid": None}
-        arrays = {}
-        if self._fluid is not None:
-            fluidArrays, meta["fluid"] = checkpoint.fluid_part(self._fluid)
-            arrays = {f"fluid_{k}": v for k, v in fluidArrays.items()}
+                "lastOutputStep": self._lastOutputStep}
+        fluidArrays, meta["fluid"] = checkpoint.fluid_part(self.fluid)
+        arrays = {f"fluid_{k}": v for k, v in fluidArrays.items()}
         if self._bodies is not None:
             meta["loads"] = [[i, list(f), list(t)] for i, (f, t) in self._bodies._loads.items()]
             meta["hydrostatic"] = [[i, list(f)] for i, f in self._bodies._hydrostatic.items()]
         return arrays, meta
 
-    def _restoreCheckpointState(self, arrays, meta):
+    def _restoreCheckpointState(self, arrays, meta, scene=None):
         from . import checkpoint
-        if meta["fluid"] is not None:
-            saved = {k[len("fluid_"):]: v for k, v in arrays.items() if k.startswith("fluid_")}
-            self._build(checkpoint.restore_fluid(saved, meta["fluid"]))
-            if self._bodies is not None:
-                self._bodies._loads = {i: (tuple(f), tuple(t)) for i, f, t in meta.get("loads", [])}
-                self._bodies._hydrostatic = {i: tuple(f) for i, f in meta.get("hydrostatic", [])}
+        saved = {k[len("fluid_"):]: v for k, v in arrays.items() if k.startswith("fluid_")}
+        fluid = checkpoint.restore_fluid(saved, meta["fluid"])
+        boundaries = fluid._construction[0].get("boundaries")
+        if boundaries is not None:  # the rules and inlets the fluid was built from, as attributes
+            self.__dict__["boundaries"] = boundaries
+        self._build(fluid)
+        if self._bodies is not None:
+            self._bodies._loads = {i: (tuple(f), tuple(t)) for i, f, t in meta.get("loads", [])}
+            self._bodies._hydrostatic = {i: tuple(f) for i, f in meta.get("hydrostatic", [])}
         self._clockOffset = meta["clockOffset"]
         self._stepsAfterRun = meta["stepsAfterRun"]
         self._lastOutputStep = meta["lastOutputStep"]

@@ -14,7 +14,7 @@ from yade.minieigenHP import Vector3
 
 from . import _core
 from .blocks import box, box_wall_slabs, plane_slab, rotate
-from .yade_engine import declared, documented, setAttributes
+from .yade_engine import declared, documented, sameObject, setAttributes
 
 O = _yw.Omega()
 
@@ -118,9 +118,10 @@ class RockMassFaces:
         self.planeCount = 1 + max((max(mass.face_planes(i)) for i in range(len(mass))), default=-1)
 
 
-# Rock-mass face tags of the bodies rockscour.load brought back, by body id: a
-# Python attribute does not stay on a body YADE made itself (YADE makes a new
-# Python wrapper at each access), so they are kept here.
+# Rock-mass face tags of the bodies rockscour.load brought back: body id ->
+# (the body, (faces, table)). A Python attribute does not stay on a body YADE
+# made itself (YADE makes a new Python wrapper at each access), so they are
+# kept here, for that body only (not for another put in its slot later).
 _LOADED_TAGS = {}
 
 
@@ -130,7 +131,8 @@ def rockMassTags(i, b):
     faces = getattr(b, "rockscourFaces", None)
     if faces is not None:
         return faces, b.rockscourRockMass
-    return _LOADED_TAGS.get(i, (None, None))
+    body, tags = _LOADED_TAGS.get(i, (None, (None, None)))
+    return tags if sameObject(body, b) else (None, None)
 
 
 def rockMass(mass, material=-1, fixed=None, color=None, wire=False, mask=1):
