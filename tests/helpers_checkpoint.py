@@ -5,7 +5,6 @@ checkpoint and prints one JSON line with sha256 digests of the state.
 usage: python helpers_checkpoint.py fluid|blocks save|resume|straight STEPS PATH
        python helpers_checkpoint.py writer PATH      (saves every 5 steps until killed)
 """
-import hashlib
 import json
 import os
 import sys
@@ -14,12 +13,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 
 import numpy as np  # noqa: E402
 
-from helpers_threads import thrown_pile  # noqa: E402
+from helpers_threads import digest, thrown_pile  # noqa: E402
 from rockscour import Fluid, Inlet, Rectangle, checkpoint, kokkos_info  # noqa: E402
-
-
-def digest(a):
-    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 
 
 def fluid_scene(shape=(20, 8, 14)):
