@@ -14,6 +14,7 @@ project(rockscour LANGUAGES C CXX)
 #   ROCKSCOUR_PACK_BYTES (auto)        -> cell pack of the CPU fluid kernel (auto: per ISA)
 #   ROCKSCOUR_PREFETCH (ON)            -> software prefetch compiled in (plan chosen at run time)
 #   ROCKSCOUR_FORCE_BUNDLED_KOKKOS (OFF)
+#   ROCKSCOUR_CUDA (OFF)               -> refuse a Kokkos without CUDA (scripts/build_cuda.sh)
 #   ROCKSCOUR_BUILD_TESTS (ON)         -> ctest test `pytest`
 #   ROCKSCOUR_PYTHON (/usr/bin/python3)
 
@@ -24,6 +25,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 include(RockscourOptions)
 include(RockscourPython)
 include(RockscourKokkos)
+if(ROCKSCOUR_CUDA AND NOT "CUDA" IN_LIST ROCKSCOUR_KOKKOS_BACKENDS)
+  message(FATAL_ERROR "rockscour: ROCKSCOUR_CUDA=ON but Kokkos ${ROCKSCOUR_KOKKOS_ORIGIN} has the backends "
+    "${ROCKSCOUR_KOKKOS_BACKENDS}, no CUDA: build the CUDA configuration with scripts/build_cuda.sh (it builds "
+    "the pinned Kokkos with CUDA and passes -DKokkos_ROOT and Kokkos' nvcc_wrapper)")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(VTK COMPONENTS CommonCore CommonDataModel IOXML REQUIRED)

@@ -5,6 +5,7 @@ option(ROCKSCOUR_NATIVE "Compile with -march=native" ON)
 option(ROCKSCOUR_FORCE_BUNDLED_KOKKOS
   "Skip find_package(Kokkos) and always build the pinned Kokkos 3.4.01" OFF)
 option(ROCKSCOUR_BUILD_TESTS "Register the pytest suite with ctest" ON)
+option(ROCKSCOUR_CUDA "Require a Kokkos with CUDA (scripts/build_cuda.sh builds one and this configuration)" OFF)
 set(ROCKSCOUR_PACK_BYTES "auto" CACHE STRING
   "Bytes per cell pack of the CPU fluid kernels: auto (each collision model's choice for the target instruction set) or 16, 32, 64, 128 for all")
 option(ROCKSCOUR_PREFETCH
