@@ -64,3 +64,44 @@ report(stepped=failure(lambda: O.run(1, True)))
     assert "holds a YADE scene" in r["elsewhere"] and "rockscour.load" in r["elsewhere"]
     assert "corrupted: 'yade/scene'" in r["damaged"] and r["bodies"] == 12
     assert "rockscour.save(path)" in r["stepped"] and "rockscour.load(path)" in r["stepped"]
+
+
+ROCK_MASS = """
+import hashlib
+import numpy as np
+from rockscour import rockmass as rm
+
+
+def build():
+    sets = [rm.JointSet(normal=(0.3, 0, 1), spacing=0.25, cohesion=1e4), rm.JointSet(normal=(1, 0.2, 0), spacing=0.3)]
+    mass = rm.RockMass(rm.Region.box((0, 0, 0), (0.9, 0.6, 0.6)), sets)
+    mat = BlockMat(normalStiffness=1e9, shearStiffness=1e9, label='rock')
+    O.materials.append(mat)
+    O.bodies.append(rockMass(mass, material=mat, fixed=((0, 0, 0.1), (0, 0, 1))))
+    O.engines = [ForceResetter(), BlockEngine(label='blocks'), NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.2)]
+    O.dt = 0.5 * O.engines[1].criticalDt()
+
+
+if MODE == 'resume':
+    rockscour.load(PATH)
+else:
+    build()
+    O.run(200, True)
+    rockscour.save(PATH)
+    report(bonded=int(np.count_nonzero(O.engines[1].contacts()['bonded'])))
+O.run(200, True)
+state = np.array([tuple(b.state.pos) + tuple(b.state.ori) + tuple(b.state.vel) for b in O.bodies])
+report(final=hashlib.sha256(state.tobytes()).hexdigest(), contacts=O.engines[1].contactCount)
+"""
+
+
+def test_rock_mass_scene_resumes_bitwise_from_its_checkpoint(tmp_path):
+    """Face tags (joint sets, bonds across fictitious faces) come back with the blocks. Compared
+    with the saving run itself: YADE sets up a rock mass's Polyhedra bodies (centroid, principal
+    axes) differently at round-off from run to run, so two runs of the script differ."""
+    path = tmp_path / "rock.h5"
+    saved = run_yade(f"import rockscour\nMODE = 'save'; PATH = {str(path)!r}\n" + ROCK_MASS, tmp_path)
+    resumed = run_yade(f"import rockscour\nMODE = 'resume'; PATH = {str(path)!r}\n" + ROCK_MASS, tmp_path)
+    print(f"rock mass: {saved['bonded']} bonded contacts at the save; after: {saved['contacts']} contacts")
+    assert saved["bonded"] > 0
+    assert saved["final"] == resumed["final"] and saved["contacts"] == resumed["contacts"]

@@ -142,9 +142,8 @@ class BlockEngine(PluginEngine):
                 "strengths": checkpoint._jsonable(self._strengths),
                 "materials": [[index, scene["materials"].get(id(mat)), parameters]
                               for index, mat, parameters in sorted(self._materials.values(), key=lambda v: v[0])],
-                "rockMasses": [{"table": scene["tables"].get(id(t)), "offsets": list(offsets),
-                                "sets": checkpoint._jsonable(t.sets), "intact": checkpoint._jsonable(t.intact),
-                                "planeCount": t.planeCount} for t, offsets in self._rockMasses.values()]}
+                "rockMasses": [{"table": scene["tables"].get(id(t)), "offsets": list(offsets), **t.saved()}
+                               for t, offsets in self._rockMasses.values()]}
         if self._system is not None:
             systemArrays, meta["system"] = checkpoint.blocks_part(self._system)
             arrays.update({f"system_{k}": v for k, v in systemArrays.items()})
@@ -177,9 +176,7 @@ class BlockEngine(PluginEngine):
             if entry["table"] is not None:
                 table = scene["tables"][entry["table"]]
             else:  # the rock mass's bodies are all gone
-                table = RockMassFaces.__new__(RockMassFaces)
-                table.sets = [tuple(s) for s in entry["sets"]]
-                table.intact, table.planeCount = tuple(entry["intact"]), entry["planeCount"]
+                table = RockMassFaces.fromSaved(entry)
             self._rockMasses[id(table)] = (table, tuple(entry["offsets"]))
         self._planeIds = meta["planeIds"]
         blocks = arrays["system_integer_blocks"].reshape(-1, 3)  # shape, material, fixed per block

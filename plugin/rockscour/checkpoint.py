@@ -66,6 +66,9 @@ def write(path, parts):
     try:
         handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".partial")
         os.close(handle)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp's 0600 would make the checkpoint unreadable to the group
     except OSError as e:
         raise CheckpointError(f"checkpoint {path!r} cannot be written in {folder!r}: {e.strerror}") from None
     digests = {}

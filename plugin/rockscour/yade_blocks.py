@@ -117,6 +117,19 @@ class RockMassFaces:
         self.sets, self.intact = mass.joint_strengths()
         self.planeCount = 1 + max((max(mass.face_planes(i)) for i in range(len(mass))), default=-1)
 
+    def saved(self):
+        """The table as a checkpoint keeps it (JSON: lists of numbers)."""
+        return {"sets": [list(map(float, s)) for s in self.sets], "intact": list(map(float, self.intact)),
+                "planeCount": int(self.planeCount)}
+
+    @classmethod
+    def fromSaved(cls, saved):
+        """The table back from :meth:`saved`."""
+        table = cls.__new__(cls)
+        table.sets = [tuple(s) for s in saved["sets"]]
+        table.intact, table.planeCount = tuple(saved["intact"]), saved["planeCount"]
+        return table
+
 
 # Rock-mass face tags of the bodies rockscour.load brought back: body id ->
 # (the body, (faces, table)). A Python attribute does not stay on a body YADE

@@ -69,8 +69,7 @@ def _bodies_part():
         if faces is not None:
             if id(table) not in tableIndex:
                 tableIndex[id(table)] = len(tables)
-                tables.append({"sets": _jsonable(table.sets), "intact": _jsonable(table.intact),
-                               "planeCount": table.planeCount})
+                tables.append(table.saved())
             normals, kinds, planes = faces
             arrays[f"faces_{b.id}_normals"] = np.asarray(normals, float)
             arrays[f"faces_{b.id}_kinds"] = np.asarray(kinds, np.int64)
@@ -86,13 +85,7 @@ def _restore_bodies(arrays, meta):
     made = [BlockMat(density=m["density"], label=m["label"], **_tuples(m["attributes"])) for m in meta["materials"]]
     for body, k in meta["bodyMaterial"]:
         O.bodies[body].mat = made[k]
-    tables = []
-    for t in meta["tables"]:
-        table = RockMassFaces.__new__(RockMassFaces)
-        table.sets = [tuple(s) for s in t["sets"]]
-        table.intact = tuple(t["intact"])
-        table.planeCount = t["planeCount"]
-        tables.append(table)
+    tables = [RockMassFaces.fromSaved(t) for t in meta["tables"]]
     _LOADED_TAGS.clear()
     for body, k in meta["bodyTable"]:
         faces = (arrays[f"faces_{body}_normals"], arrays[f"faces_{body}_kinds"].tolist(),
