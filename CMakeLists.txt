@@ -8,6 +8,7 @@ project(rockscour LANGUAGES C CXX)
 #                   static PIC libraries, one per layer of pkg/ (below)
 #   _core           pybind11 module from plugin/binding/*.cpp, written to
 #                   plugin/rockscour/ so `import rockscour._core` works
+#   rockscour_device_check  the GPU check's runner (bench/device_check/driver.cpp)
 # Options:
 #   ROCKSCOUR_SINGLE_PRECISION (OFF)   -> ROCKSCOUR_SINGLE_PRECISION=1
 #   ROCKSCOUR_NATIVE (ON)              -> -march=native
@@ -175,6 +176,16 @@ list(APPEND _rs_vtk_targets rockscour_common)
 if(_rs_vtk_targets AND COMMAND vtk_module_autoinit)
   vtk_module_autoinit(TARGETS ${_rs_vtk_targets} MODULES ${VTK_LIBRARIES})
 endif()
+
+# ---------------------------------------------------------------------------
+# rockscour_device_check: the GPU check's runner (bench/device_check/driver.cpp),
+# a plain executable for machines without the module's Python and libraries;
+# --as-needed keeps it to the shared libraries it calls (no VTK, no Python).
+# ---------------------------------------------------------------------------
+add_executable(rockscour_device_check "${CMAKE_CURRENT_SOURCE_DIR}/bench/device_check/driver.cpp")
+target_link_libraries(rockscour_device_check PRIVATE rockscour_coupling)
+target_include_directories(rockscour_device_check PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_options(rockscour_device_check PRIVATE "-Wl,--as-needed")
 
 # ---------------------------------------------------------------------------
 # tests

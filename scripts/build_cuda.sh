@@ -13,10 +13,14 @@
 #   2. Kokkos is built with CUDA (Hopper, sm_90), OpenMP (the host) and
 #      Serial, PIC, and installed in <build>/cuda/kokkos;
 #   3. rockscour is configured with it (-DROCKSCOUR_CUDA=ON) and Kokkos'
-#      nvcc_wrapper, and its module built into <build>/cuda/python/rockscour.
+#      nvcc_wrapper, and its module built into <build>/cuda/python/rockscour
+#      (and, with ROCKSCOUR_CUDA_PRECISIONS="double float", the single-precision
+#      one into <build>/cuda/python-float/rockscour), with the GPU check's
+#      runner <build>/cuda/rockscour[-float]/rockscour_device_check.
 # Incremental (the Kokkos steps are skipped while the tree and the patch are
 # unchanged). Exit code 3, and nothing built, without nvcc.
-#   env: ROCKSCOUR_BUILD_DIR (default <repo>/build), ROCKSCOUR_JOBS (default 2)
+#   env: ROCKSCOUR_BUILD_DIR (default <repo>/build), ROCKSCOUR_JOBS (default 2),
+#        ROCKSCOUR_CUDA_PRECISIONS (default double; 'double float' for both)
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 MAIN_BUILD="${ROCKSCOUR_BUILD_DIR:-$REPO/build}"
@@ -55,14 +59,27 @@ if [[ ! -f "$OUT/kokkos/.rockscour-stamp" || "$(cat "$OUT/kokkos/.rockscour-stam
     echo "$stamp" > "$OUT/kokkos/.rockscour-stamp"
 fi
 
-PACKAGE="$OUT/python/rockscour"
-echo "==> [build_cuda] rockscour with nvcc_wrapper"
-cmake -S "$REPO" -B "$OUT/rockscour" -DCMAKE_BUILD_TYPE=Release -DROCKSCOUR_CUDA=ON \
-    -DKokkos_ROOT="$OUT/kokkos" -DCMAKE_CXX_COMPILER="$KSRC/bin/nvcc_wrapper" \
-    -DROCKSCOUR_MODULE_DIR="$PACKAGE" -DROCKSCOUR_BUILD_TESTS=OFF
-cmake --build "$OUT/rockscour" -j "$JOBS" --target _core
-for path in "$REPO"/plugin/rockscour/*.py "$REPO/plugin/rockscour/validation"; do
-    name="$(basename "$path")"
-    [[ -e "$PACKAGE/$name" || -L "$PACKAGE/$name" ]] || ln -s "$path" "$PACKAGE/$name"
+# One module per precision asked for: double in <build>/cuda/python, single
+# (-DROCKSCOUR_SINGLE_PRECISION=ON) in <build>/cuda/python-float.
+for precision in ${ROCKSCOUR_CUDA_PRECISIONS:-double}; do
+    case "$precision" in
+        double) suffix=""; single=OFF ;;
+        float) suffix="-float"; single=ON ;;
+        *) echo "build_cuda.sh: ROCKSCOUR_CUDA_PRECISIONS holds '$precision': only 'double' and 'float'" >&2; exit 2 ;;
+    esac
+    PACKAGE="$OUT/python$suffix/rockscour"
+    echo "==> [build_cuda] rockscour ($precision) with nvcc_wrapper"
+    # Host code for any x86-64 with AVX2 (not -march=native): the build runs
+    # on the GPU machine, whose processor is not this one.
+    cmake -S "$REPO" -B "$OUT/rockscour$suffix" -DCMAKE_BUILD_TYPE=Release -DROCKSCOUR_CUDA=ON \
+        -DROCKSCOUR_SINGLE_PRECISION="$single" -DROCKSCOUR_NATIVE=OFF -DCMAKE_CXX_FLAGS=-march=x86-64-v3 \
+        -DKokkos_ROOT="$OUT/kokkos" -DCMAKE_CXX_COMPILER="$KSRC/bin/nvcc_wrapper" \
+        -DROCKSCOUR_MODULE_DIR="$PACKAGE" -DROCKSCOUR_BUILD_TESTS=OFF
+    cmake --build "$OUT/rockscour$suffix" -j "$JOBS" --target _core rockscour_device_check
+    # The Python files as relative links: the tree still works when carried
+    # to another machine's checkout (the device check).
+    for path in "$REPO"/plugin/rockscour/*.py "$REPO/plugin/rockscour/validation"; do
+        ln -sfn "$(realpath --relative-to="$PACKAGE" "$path")" "$PACKAGE/$(basename "$path")"
+    done
+    echo "==> [build_cuda] module ($precision): $(ls "$PACKAGE"/_core*.so)"
 done
-echo "==> [build_cuda] module: $(ls "$PACKAGE"/_core*.so)"

@@ -20,11 +20,13 @@ else
     echo "    [run_tests] single-precision build FAILED (see tests/test_single_precision.py)"
 fi
 
-# The CUDA configuration (compile and link only; no GPU needed), as set-up too:
+# The CUDA configuration, double and single precision (compile and link only;
+# no GPU needed), as set-up too:
 # its test checks the result. Skipped where there is no nvcc.
 echo "==> [run_tests] CUDA build (scripts/build_cuda.sh)"
 t=$SECONDS
-bash "$REPO/scripts/build_cuda.sh" > "${ROCKSCOUR_BUILD_DIR:-$REPO/build}/cuda_build.log" 2>&1
+ROCKSCOUR_CUDA_PRECISIONS="double float" bash "$REPO/scripts/build_cuda.sh" \
+    > "${ROCKSCOUR_BUILD_DIR:-$REPO/build}/cuda_build.log" 2>&1
 case $? in
     0) echo "    [run_tests] CUDA build done in $((SECONDS - t)) s" ;;
     3) echo "    [run_tests] CUDA build skipped: no nvcc" ;;

@@ -258,3 +258,92 @@ def test_small_perturbation_of_rest_decays(collision, make_lattice):
     u = L.velocity()
     print(collision, "max |u| after 400 steps", np.abs(u).max())
     assert np.abs(u).max() < 1e-4
+
+
+# -- reading the flags every N steps (divergence_check_every) -----------------
+# On a GPU each read of the flags waits for the device; read every N steps,
+# a blow-up must still be reported with the step and cell where it began.
+
+def every_lattice(check_every):
+    L = unstable_lattice()
+    s = L.settings
+    s.divergence_check_every = check_every
+    again = _core.FluidLattice(s)
+    again.set_populations(L.populations(zero_centred=True), 0, zero_centred=True)
+    return again
+
+
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")
+@pytest.mark.parametrize("check_every", [7, 100])
+def test_blow_up_read_every_n_steps_names_the_step_it_began(check_every):
+    with pytest.raises(DivergenceError) as every_step:
+        unstable_lattice().step(3000)
+    began, cell = every_step.value.step, every_step.value.cell
+    L = every_lattice(check_every)
+    with pytest.raises(DivergenceError) as info:
+        L.step(3000)
+    message = str(info.value)
+    print(message)
+    found = -(-began // check_every) * check_every  # the first multiple of N at or after it
+    assert (info.value.step, info.value.cell) == (began, cell)
+    assert L.steps == found
+    assert message.startswith(f"fluid diverged at step {began} in cell ({cell[0]}, {cell[1]}, {cell[2]})")
+    if found != began:
+        assert f"(found at step {found}: divergence_check_every = {check_every};" in message
+
+
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")
+def test_flags_are_read_only_at_multiples_of_n_or_when_asked():
+    with pytest.raises(DivergenceError) as every_step:
+        unstable_lattice().step(3000)
+    began = every_step.value.step
+    check_every = 10 * began  # no multiple of it before the blow-up has run past
+    L = every_lattice(check_every)
+    L.step(began + 2)  # diverged, not read yet
+    assert L.steps == began + 2
+    with pytest.raises(DivergenceError) as info:
+        L.check_divergence()  # read now
+    assert (info.value.step, info.value.cell) == (began, every_step.value.cell)
+
+
+def test_mach_warning_read_every_n_steps_names_the_step_it_passed():
+    f = driven_box(divergence_check_every=50)
+    passed = first_step_past(0.1)
+    with pytest.warns(MachWarning) as caught:
+        f.run(passed + 60)
+    warning = str(caught[0].message)
+    print(warning)
+    m = re.match(r"fluid faster than max_mach = 0.1 at step (\d+) in cell \(0, 0, 0\) \(found at step (\d+)",
+                 warning)
+    assert m, warning
+    assert abs(int(m.group(1)) - passed) <= 1 and int(m.group(2)) % 50 == 0
+
+
+def test_stable_run_reads_no_flag_raised():
+    f = driven_box(divergence_check_every=3)
+    f.run(100)  # u = 0.01: far below every limit
+    f.lattice.check_divergence()
+
+
+@pytest.mark.parametrize("value, words", [(0, ">= 1"), (2.5, "whole number"), (-3, ">= 1")])
+def test_check_interval_must_be_a_whole_number_from_one(value, words):
+    with pytest.raises(ValueError, match=rf"divergence_check_every = .*{words}"):
+        driven_box(divergence_check_every=value)
+
+
+def test_check_interval_default_reads_every_step_on_this_build():
+    assert _core.kokkos_info()["execution_space"] in ("OpenMP", "Serial")
+    assert driven_box().settings.divergence_check_every == 1  # a CPU build: reading the flags costs nothing
+
+
+@pytest.mark.filterwarnings("ignore::rockscour.MachWarning")
+def test_checkpoint_of_a_blow_up_not_read_yet_is_refused(tmp_path):
+    f = Fluid((12, 10, 8), dx=1.0, nu=1.0 / 6000.0, dt=1.0, collision="bgk", max_mach=0.4,
+              divergence_check_every=10 ** 6)
+    rng = np.random.default_rng(2)
+    f.initialise(velocity=0.12 * rng.uniform(-1, 1, (3, 8, 10, 12)))
+    f.run(1000)  # past the blow-up (within 1000 steps at every check interval above), not read
+    with pytest.raises(DivergenceError) as info:
+        f.save(tmp_path / "diverged.h5")
+    print(info.value)
+    assert info.value.step < 1000 and not (tmp_path / "diverged.h5").exists()

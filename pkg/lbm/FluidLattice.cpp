@@ -157,6 +157,7 @@ void FluidLattice::validate() const {
   kFluidParameters.check("c_wale", s.cWale, spelling);
   kFluidParameters.check("max_mach", s.maxMach, spelling);
   kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, name("stop_mach"), spelling);
+  kFluidParameters.check("divergence_check_every", double(s.checkEvery), spelling);
   const std::string faces = name("boundaries") + ": ";
   {
     std::ostringstream density;
@@ -401,7 +402,7 @@ void FluidLattice::step(long long n) {
     prefetch_.stepped(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     fusedStatistics_.active = false;
     ++steps_;
-    checkAlarms();
+    if (steps_ % settings_.checkEvery == 0) checkDivergence();
     for (const auto& s : samplers_)
       if (s.get() != fused && steps_ % s->every() == 0) s->sample(*this);
   }
@@ -438,33 +439,45 @@ void FluidLattice::cellState(long long cell, double& rho, double& speed) const {
   speed = std::sqrt(u2);
 }
 
-void FluidLattice::checkAlarms() {
+void FluidLattice::checkDivergence() {
   long long bad = noCell, fast = noCell;
   Kokkos::deep_copy(bad, firstDiverged_);
   if (!machWarned_) Kokkos::deep_copy(fast, firstFast_);
+  const long long cells = settings_.shape.cells();
+  // When a flag was raised, and how the stored state (this step's) looks there.
+  auto describe = [&](long long key, std::ostringstream& msg, long long& step, std::array<int, 3>& ijk) {
+    step = key / cells + 1;
+    ijk = cellCoordinates(key % cells);
+    double rho, speed;
+    cellState(key % cells, rho, speed);
+    msg << " at step " << step << " in cell (" << ijk[0] << ", " << ijk[1] << ", " << ijk[2] << ")";
+    if (step != steps_)
+      msg << " (found at step " << steps_ << ": "
+          << kFluidParameters.at("divergence_check_every").spelled(settings_.spelling) << " = " << settings_.checkEvery
+          << "; the state below is step " << steps_ << "'s)";
+    return std::pair<double, double>{rho, speed};
+  };
+  long long step;
+  std::array<int, 3> ijk;
   if (fast != noCell) {
     machWarned_ = true;
-    double rho, speed;
-    cellState(fast, rho, speed);
-    const auto ijk = cellCoordinates(fast);
     std::ostringstream msg;
-    msg << "fluid faster than max_mach = " << settings_.maxMach << " at step " << steps_ << " in cell ("
-        << ijk[0] << ", " << ijk[1] << ", " << ijk[2] << "): lattice Mach " << std::sqrt(3.0) * speed
+    msg << "fluid faster than max_mach = " << settings_.maxMach;
+    const auto [rho, speed] = describe(fast, msg, step, ijk);
+    msg << ": lattice Mach " << std::sqrt(3.0) * speed
         << " (compressibility error grows as Ma^2; warned once). The run stops past stop_mach = "
         << settings_.stopMach << ". Lower the velocity or time step (u_lattice, dt).";
     machWarning_ = msg.str();
   }
   if (bad == noCell) return;
-  const auto ijk = cellCoordinates(bad);
-  double rho, speed;
-  cellState(bad, rho, speed);
   std::ostringstream msg;
-  msg << "fluid diverged at step " << steps_ << " in cell (" << ijk[0] << ", " << ijk[1] << ", "
-      << ijk[2] << "): density " << rho << ", speed " << speed << " = lattice Mach " << std::sqrt(3.0) * speed
+  msg << "fluid diverged";
+  const auto [rho, speed] = describe(bad, msg, step, ijk);
+  msg << ": density " << rho << ", speed " << speed << " = lattice Mach " << std::sqrt(3.0) * speed
       << " (lattice units; limits: 0 < density < divergence_density_max = " << settings_.densityMax
       << ", Mach < stop_mach = " << settings_.stopMach
       << "). Lower the velocity or time step, raise tau (viscosity), or enable LES.";
-  throw DivergenceError(msg.str(), steps_, ijk);
+  throw DivergenceError(msg.str(), step, ijk);
 }
 
 void FluidLattice::macroscopic(std::vector<Real>& rho, std::vector<Real>& velocity) const {

@@ -39,6 +39,10 @@ inline SolidOperator solidOperatorNamed(std::string_view name) {
                                        : SolidOperator::BounceBack;
 }
 
+// divergence_check_every when None: every step where reading the flags is
+// free, every 100 steps where each read waits for a GPU.
+inline constexpr long long kDefaultCheckEvery = kFieldsOnHost ? 1 : 100;
+
 struct FluidSettings {
   LatticeShape shape;
   CollisionModel collision = collisionModelNamed(kFluidParameters.at("collision").choice(0));
@@ -55,6 +59,7 @@ struct FluidSettings {
   double maxMach = kFluidParameters.at("max_mach").number;
   double stopMach = kFluidParameters.at("stop_mach").number;  // lattice Mach number that stops a run [-]
   double densityMax = 1e3;  // density [lattice] that stops a run (DivergenceError) [-]
+  long long checkEvery = kDefaultCheckEvery;  // steps between reads of the divergence and Mach flags
   SolidWeighting solidWeighting = solidWeightingNamed(kFluidParameters.at("solid_weighting").choice(0));  // moving solids' B(eps, tau)
   SolidOperator solidOperator = solidOperatorNamed(kFluidParameters.at("solid_operator").choice(0));
   std::string prefetch = kFluidParameters.at("prefetch").choice(0);  // PrefetchTuner's setting
@@ -112,8 +117,12 @@ class FluidLattice {
 
   // Advance n steps; throws DivergenceError naming the step and cell.
   // The first step in which a cell's Mach number passes max_mach leaves a
-  // warning (once per initial state), taken by takeMachWarning().
+  // warning (once per initial state), taken by takeMachWarning(). The flags
+  // are read after every step whose count is a multiple of settings().checkEvery.
   void step(long long n = 1);
+  // Read the flags now: throws DivergenceError for the earliest step since the
+  // last read in which a cell diverged; sets the pending Mach warning.
+  void checkDivergence();
   // The pending running-Mach warning (step, cell, Mach), or "" ; cleared.
   std::string takeMachWarning();
 
@@ -180,7 +189,6 @@ class FluidLattice {
   template <class Kernel>
   void configureFluidKernel(Kernel& k) const;
   void allocateVelocityFields();
-  void checkAlarms();
   // Outlet densities follow the hydrostatic profile of the gravity the
   // lattice carries along non-periodic axes (FaceRule::densityGradient).
   void updateOutletProfiles();
@@ -196,8 +204,8 @@ class FluidLattice {
   std::vector<std::uint8_t> solidHost_;
   VectorFieldView<Real> velocityOld_, velocityNew_;
   ScalarFieldView<Real> eddyViscosity_;
-  CellIndexFlag firstDiverged_;
-  CellIndexFlag firstFast_;     // first cell past max_mach in the last step
+  CellIndexFlag firstDiverged_;  // earliest (step, cell) diverged since the last read, keyed as the kernel keys it
+  CellIndexFlag firstFast_;      // the same for cells past max_mach
   bool machWarned_ = false;     // warned since the initial state
   std::string machWarning_;     // pending, see takeMachWarning
   SolidCoverageViews<Real> coverage_;  // read-only views of the five below

@@ -44,6 +44,12 @@ inline constexpr Parameter kFluidParameterList[] = {
     Parameter::numberOf("stop_mach", "", 0.5,
                         "lattice Mach number of a cell that stops a run with DivergenceError")
         .above(0).aboveParameter("max_mach").atMost(1),
+    Parameter::wholeOf("divergence_check_every", 1,
+                       "steps between two reads of the flags the fluid kernel raises (divergence past {stop_mach}, "
+                       "a cell past {max_mach}): a blow-up is still reported with the step and cell where it "
+                       "began, up to this many steps after it; None: every step on a CPU build (the flags are in "
+                       "host memory: free to read), every 100 steps on a GPU (each read waits for the device)")
+        .orNone().atLeast(1),
     Parameter::choiceOf("solid_weighting", "holdych|linear",
                         "weight B of moving solids in partly covered cells: 'holdych' (B = eps (tau - 1/2) / "
                         "((1 - eps) + tau - 1/2)) or 'linear' (B = eps; for tau near 1/2, where Holdych's B "

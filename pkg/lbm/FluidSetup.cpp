@@ -37,6 +37,7 @@ FluidSetup makeFluidSetup(const ParameterValues& v, const PhysicalFaces& faces) 
   s.maxMach = physical.maxMach;
   s.stopMach = v.number("stop_mach");
   kFluidParameters.at("stop_mach").checkAbove(s.stopMach, s.maxMach, v.spelled("stop_mach"), spelling);
+  s.checkEvery = (long long)v.optionalNumber("divergence_check_every").value_or(double(kDefaultCheckEvery));
   for (int face = 0; face < numFaces; ++face) s.box.face[face] = out.units.latticeFace(faces[face]);
   s.gravity = out.units.latticeAcceleration(v.vector("gravity"));
   // Superposed hydrostatics: along a non-periodic axis gravity only builds

@@ -43,6 +43,7 @@ void FluidLattice::configureFluidKernel(Kernel& k) const {
   if constexpr (std::is_same_v<typename Kernel::CollisionType, MrtSuga<Real>>) k.rates = settings_.mrtRates;
   k.limits.rhoMax = Real(settings_.densityMax);
   k.limits.speed2Max = Real(settings_.stopMach * settings_.stopMach / 3.0);
+  k.alarmStepBase = steps_ * settings_.shape.cells();
   k.firstDiverged = firstDiverged_;
   // Once warned, cells are flagged fast only past the stop (the line path would
   // otherwise redo every fast line).

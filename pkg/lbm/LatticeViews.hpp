@@ -20,7 +20,10 @@ using VectorFieldView = Kokkos::View<Real**, Kokkos::LayoutRight, MemSpace>;  //
 template <class Real>
 using ScalarFieldView = Kokkos::View<Real*, MemSpace>;
 using CellKindView = Kokkos::View<std::uint8_t*, MemSpace>;
-using CellIndexFlag = Kokkos::View<long long, MemSpace>;  // first diverged cell, or "none"
+using CellIndexFlag = Kokkos::View<long long, MemSpace>;  // first diverged (step, cell), or "none"
+// The fields live where the host reads them without a copy (CPU builds); on a
+// GPU every read of a flag waits for the device.
+inline constexpr bool kFieldsOnHost = Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible;
 
 // Elements per population row f(q, .): the cell count, padded so that row q
 // starts 3q cache lines past a multiple of 4 KiB. With unpadded rows a

@@ -59,6 +59,10 @@ struct StreamCollideKernel {
   typename Collision::Rates rates;
   EddyViscosityFields<Real> les;
   DivergenceLimits<Real> limits;
+  // Alarms are keyed (step index) x cells + cell, so that over the steps
+  // between two reads of the flags the earliest step wins, then the lowest
+  // cell (FluidLattice::checkDivergence decodes them).
+  long long alarmStepBase = 0;
   CellIndexFlag firstDiverged;
   // Speed^2 past which a cell is flagged in firstFast (the running Mach
   // warning: (max_mach / sqrt 3)^2; once warned, limits.speed2Max).
@@ -194,8 +198,8 @@ struct StreamCollideKernel {
     ROCKSCOUR_UNROLL
     for (int q = 0; q < d3q27::Q; ++q) dst(q, cell) = fOut[q];
     if (LES) storeVelocity(cell, u, nuT);
-    if (alarm & CellDiverged) Kokkos::atomic_fetch_min(&firstDiverged(), cell);
-    if (alarm & CellFast) Kokkos::atomic_fetch_min(&firstFast(), cell);
+    if (alarm & CellDiverged) Kokkos::atomic_fetch_min(&firstDiverged(), alarmStepBase + cell);
+    if (alarm & CellFast) Kokkos::atomic_fetch_min(&firstFast(), alarmStepBase + cell);
   }
 
   KOKKOS_INLINE_FUNCTION void storeVelocity(long long cell, const Real u[3], Real nuT) const {

@@ -160,6 +160,8 @@ void bindLbm(py::module_& m) {
              if (face < 0 || face >= numFaces) throw std::invalid_argument("face index must be 0..5");
              return s.box.face[face]; })
       .def_readwrite("stop_mach", &FluidSettings::stopMach, kFluidParameters.at("stop_mach").doc)
+      .def_readwrite("divergence_check_every", &FluidSettings::checkEvery,
+                     kFluidParameters.at("divergence_check_every").doc)
       .def_readwrite("divergence_density_max", &FluidSettings::densityMax,
                      "lattice density that stops a run with DivergenceError (default 1000, > 1)");
 
@@ -204,9 +206,17 @@ void bindLbm(py::module_& m) {
              });
            },
            py::arg("n") = 1,
-           "Advance n steps. Raises DivergenceError (.step, .cell) at the step the flow blows up (density "
-           "or Mach past its stop limit); warns (MachWarning) once when a cell first passes max_mach; "
+           "Advance n steps. Raises DivergenceError (.step, .cell: where the flow blew up, density or "
+           "Mach past its stop limit) at the first read of the flags after it (every divergence_check_every "
+           "steps); warns (MachWarning) once when a cell first passes max_mach; "
            "Ctrl-C stops it after a whole step (KeyboardInterrupt).")
+      .def("check_divergence",
+           [](FluidLattice& f) {
+             f.checkDivergence();
+             warnIfTooFast(f);
+           },
+           "Read the divergence and Mach flags now (step() reads them every divergence_check_every "
+           "steps): raises DivergenceError for the earliest step since the last read with a diverged cell.")
       .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
              requireGridShape(a, f.shape(), 1, "solid mask");
              f.setSolidCells(std::vector<std::uint8_t>(a.data(), a.data() + a.size())); },

@@ -170,6 +170,7 @@ def fluid_part(fluid):
     from .inlets import FACES, Circle, Ellipse, Inlet
     values, spelling, owner = fluid._construction
     lattice = fluid.lattice
+    lattice.check_divergence()  # a blow-up not read yet (divergence_check_every > 1) is not saved
     arrays = {"populations": lattice.populations(True)}
     if fluid.settings.les:
         arrays["les_velocity"] = lattice.les_velocity()

@@ -69,10 +69,11 @@ def couette_startup(n, collision="mrt", tau=0.8, fourier=0.1):
             "error": _rel_l2(u, exact), "wall_time": wall, "cells": n}
 
 
-def _gravity_film(n, collision, tau, fourier, angle_deg, top):
+def _gravity_film_scene(n, collision, tau, fourier, angle_deg, top):
     """Flow driven by gravity g(sin a, 0, -cos a) between a no-slip bottom at
     z = 0 and a top at z = n that is no-slip (plane Poiseuille, a = 90 deg)
-    or free-slip (film down a plane inclined at a)."""
+    or free-slip (film down a plane inclined at a): the settings, the steps
+    and the exact u_x(z) after them."""
     nu = (tau - 0.5) / 3.0
     u_max = 0.2 / n
     depth = n if top == "free_slip" else n / 2.0      # distance wall -> max velocity
@@ -82,23 +83,38 @@ def _gravity_film(n, collision, tau, fourier, angle_deg, top):
     s = _settings((1, 1, n), collision, tau, gravity=g)
     s.set_face(FACE["z-"], _core.FaceRule(_core.FaceType.no_slip))
     s.set_face(FACE["z+"], _core.FaceRule(getattr(_core.FaceType, top)))
-    lattice = _core.FluidLattice(s)
     width = n if top == "no_slip" else 2 * n          # equivalent symmetric channel
     steps = int(round(fourier * width * width / nu))
-    wall = _timed_steps(lattice, steps)
     z = np.arange(n) + 0.5
     steady = g_along / (2 * nu) * z * (width - z)
     exact = steady - _sine_series(
         z, width, steps, nu, lambda k: 4 * g_along * width ** 2 / (nu * (k * math.pi) ** 3), True)
+    return s, steps, exact
+
+
+def _gravity_film(n, collision, tau, fourier, angle_deg, top):
+    s, steps, exact = _gravity_film_scene(n, collision, tau, fourier, angle_deg, top)
+    lattice = _core.FluidLattice(s)
+    wall = _timed_steps(lattice, steps)
     u = lattice.velocity()[0, :, 0, 0]
     return lattice, u, exact, steps, wall
 
 
+def poiseuille_scene(n, collision="mrt", tau=0.8, fourier=0.1):
+    """poiseuille_startup's settings, steps and exact profile, for a run elsewhere
+    (the GPU check): its error is film_error(velocity (3, nz, ny, nx), exact)."""
+    return _gravity_film_scene(n, collision, tau, fourier, 90, "no_slip")
+
+
+def film_error(velocity, exact):
+    return _rel_l2(np.asarray(velocity)[0, :, 0, 0], exact)
+
+
 def poiseuille_startup(n, collision="mrt", tau=0.8, fourier=0.1):
     """Gravity-driven plane Poiseuille flow started from rest (series solution)."""
-    _, u, exact, steps, wall = _gravity_film(n, collision, tau, fourier, 90, "no_slip")
+    lattice, _, exact, steps, wall = _gravity_film(n, collision, tau, fourier, 90, "no_slip")
     return {"case": "poiseuille", "collision": collision, "n": n, "steps": steps,
-            "error": _rel_l2(u, exact), "wall_time": wall, "cells": n}
+            "error": film_error(lattice.velocity(), exact), "wall_time": wall, "cells": n}
 
 
 def inclined_film(n, collision="mrt", tau=0.8, fourier=0.1, angle_deg=30.0):
