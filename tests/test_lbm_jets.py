@@ -228,6 +228,86 @@ def test_outflow_reflects_a_pressure_pulse_less_than_a_pressure_outlet():
     assert r_outflow < r_pressure
 
 
+# -- impinging plane jet ------------------------------------------------------------------
+def free_streamline_wall_pressure(x_over_b):
+    """Wall pressure of a plane jet of width B meeting a wall at right angles,
+    inviscid, from far away (Kirchhoff's free-streamline solution, e.g.
+    Milne-Thomson, Theoretical Hydrodynamics): on the wall, at speed q (of U0),
+    x = (2B/pi)(artanh q + arctan q) and (p - p_ambient)/(rho U0^2 / 2) = 1 - q^2.
+    (The hodograph's quarter disk mapped onto the strip of the two half jets;
+    the wall force it gives is the jet's momentum flux rho U0^2 B.)"""
+    from scipy.optimize import brentq
+    def cp(x):
+        if x == 0:
+            return 1.0
+        q = brentq(lambda q: 2 / math.pi * (math.atanh(q) + math.atan(q)) - x, 0, 1 - 1e-15)
+        return 1 - q * q
+    return np.array([cp(abs(x)) for x in x_over_b])
+
+
+def impinging_plane_jet(slot=16, reynolds=300, u0=0.05, height=3, half_width=6, coflow=0.1):
+    """Lattice units. A slot of width B = ``slot`` cells in the top face, a
+    uniform velocity inlet U0 (Re = U0 B / nu), at H = ``height`` B over a
+    no-slip wall; the rest of the top face an inlet at ``coflow`` U0 (the
+    entrainment the free jet draws: with a pressure outlet or a free-slip plate
+    there instead the closed or open top recirculated and the jet was never
+    steady, docs/validation.md); pressure outlets (p = 0) at |x| = ``half_width``
+    B; periodic y, one cell. The ramp (one flow time over the box)
+    keeps the box's acoustic modes down. Returns the time-mean pressure over
+    rho U0^2 / 2, shape (z, x), its rms on the wall, and the cell centres x / B."""
+    nu = u0 * slot / reynolds
+    nx, nz = 2 * half_width * slot, height * slot
+    flow_time = int(half_width * slot / u0)  # steps for the wall jet to cross the box
+    x = np.arange(nx) + 0.5 - nx / 2
+    factor = np.where(np.abs(x) < slot / 2, 1.0, coflow)[None, :]
+    fluid = Fluid((nx, 1, nz), 1.0, nu=nu, dt=1.0, rho=1.0, origin=(-nx / 2, 0, 0),
+                  boundaries={"z-": "no_slip", "x-": ("pressure_outlet", 0.0), "x+": ("pressure_outlet", 0.0),
+                              "z+": Inlet((0, 0, -u0), profile=factor, ramp_time=flow_time)})
+    fluid.run(4 * flow_time)
+    stats = fluid.statistics(every=1, vtk=False)
+    fluid.run(8 * flow_time)
+    dynamic = 0.5 * u0 ** 2
+    return stats.mean_pressure()[:, 0, :] / dynamic, stats.rms_pressure()[0, 0, :] / dynamic, x / slot
+
+
+def plane_jet_wall_pressure(slot):
+    """The impinging plane jet's numbers against the references (printed)."""
+    mean, rms, x = impinging_plane_jet(slot)
+    axis = np.abs(x) < 0.5 / slot + 1e-9  # the two cells either side of x = 0
+    stagnation = mean[0, axis].mean()      # first cell row, z = 1/2
+    exit_static = mean[-1, axis].mean()    # last row, half a cell inside the inlet
+    # The pressure the jet issues into: the nozzle plane beside it. The box is
+    # not at the outlets' pressure there (measured +0.08 to +0.11 of rho U0^2/2,
+    # falling to +0.04 at |x| = 5B as the co-flow speeds up towards the outlets).
+    beside = (np.abs(x) >= 1.5) & (np.abs(x) <= 2.5)
+    ambient = mean[-1, beside].mean()
+    cp = (mean[0] - ambient) / (stagnation - ambient)
+    reference = free_streamline_wall_pressure(x)
+    error = np.abs(cp - reference)[np.abs(x) <= 2].max()
+    print(f"plane jet B = {slot} cells, H/B = 3, Re = 300: (p_s - p_ambient)/(rho U0^2/2) = "
+          f"{stagnation - ambient:.4f} (ambient {ambient:+.4f} against the outlets); along the axis "
+          f"(p_s - p_exit)/(rho U0^2/2) = {stagnation - exit_static:.4f}; rms p_s {rms[axis].mean():.4f}")
+    for xb in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0):
+        j = np.argmin(np.abs(x - xb))
+        print(f"  x/B {x[j]:.3f}: (p - p_ambient)/(p_s - p_ambient) {cp[j]:.4f}, free streamline {reference[j]:.4f}")
+    print(f"  largest difference for |x| <= 2B: {error:.4f}")
+    return {"stagnation": stagnation - ambient, "bernoulli": stagnation - exit_static, "rms": rms[axis].mean(),
+            "error": error, "symmetry": np.abs(mean[0] - mean[0, ::-1]).max()}
+
+
+def test_impinging_plane_jet_stagnation_pressure_and_wall_pressure():
+    results = {slot: plane_jet_wall_pressure(slot) for slot in (16, 24)}
+    for r in results.values():
+        assert r["rms"] < 0.1                       # a steady mean
+        assert abs(r["stagnation"] - 1) < 0.03      # the issue's 3 %
+        assert abs(r["bernoulli"] - 1) < 0.01       # Bernoulli along the axis
+        assert r["error"] < 0.1                     # the issue's 10 %
+        assert r["symmetry"] < 1e-3                 # the two halves
+    order = math.log(results[16]["error"] / results[24]["error"]) / math.log(1.5)
+    print(f"wall pressure against the free streamline: observed order {order:.2f} (B = 16 -> 24)")
+    assert order > 1
+
+
 # -- inlet patches and profiles ----------------------------------------------------------
 def test_circular_patch_parabolic_profile_on_the_face_cells():
     fluid = Fluid((20, 16, 12), 1.0, nu=0.05, dt=1.0,
