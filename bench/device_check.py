@@ -129,7 +129,9 @@ def analyse_one(folder, bandwidth):
         return {"folder": str(folder), "failed": "no results.jsonl: the runner stopped before its first "
                                                  "record (its reason is in log.txt beside the folder)"}
     records, fields = read_results(folder)
-    build = next(r for r in records if r["kind"] == "build")
+    build = next((r for r in records if r["kind"] == "build"), None)
+    if build is None:  # killed before its first record reached the file
+        return {"folder": str(folder), "failed": "no build record in results.jsonl (see log.txt)"}
     out = {"folder": str(folder), "build": build, "failed": [r for r in records if not r.get("ok", True)]}
     scenes = {r["name"]: r for r in records if r["kind"] == "scene" and r["ok"]}
     for collision in ("mrt", "bgk"):

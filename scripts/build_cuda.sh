@@ -69,8 +69,8 @@ for precision in ${ROCKSCOUR_CUDA_PRECISIONS:-double}; do
     esac
     PACKAGE="$OUT/python$suffix/rockscour"
     echo "==> [build_cuda] rockscour ($precision) with nvcc_wrapper"
-    # Host code for any x86-64 with AVX2 (not -march=native): the build runs
-    # on the GPU machine, whose processor is not this one.
+    # Host code for any x86-64 with AVX2 (not -march=native): what is built
+    # here runs on the GPU machine, whose processor is not this one.
     cmake -S "$REPO" -B "$OUT/rockscour$suffix" -DCMAKE_BUILD_TYPE=Release -DROCKSCOUR_CUDA=ON \
         -DROCKSCOUR_SINGLE_PRECISION="$single" -DROCKSCOUR_NATIVE=OFF -DCMAKE_CXX_FLAGS=-march=x86-64-v3 \
         -DKokkos_ROOT="$OUT/kokkos" -DCMAKE_CXX_COMPILER="$KSRC/bin/nvcc_wrapper" \
