@@ -306,6 +306,21 @@ def test_flags_are_read_only_at_multiples_of_n_or_when_asked():
     assert (info.value.step, info.value.cell) == (began, every_step.value.cell)
 
 
+def test_one_read_finding_both_a_fast_cell_and_a_blow_up_issues_both():
+    with warnings.catch_warnings(record=True) as every_step_warnings:
+        warnings.simplefilter("always")
+        with pytest.raises(DivergenceError) as every_step:
+            unstable_lattice().step(3000)
+    began = every_step.value.step
+    passed = [w for w in every_step_warnings if issubclass(w.category, MachWarning)]
+    assert len(passed) == 1  # this blow-up passes max_mach first, in an earlier step
+    L = every_lattice(10 * began)
+    L.step(began + 2)  # both flags raised, neither read yet
+    with pytest.warns(MachWarning) as caught, pytest.raises(DivergenceError):
+        L.check_divergence()
+    assert str(caught[0].message).split(" (found at")[0] == str(passed[0].message).split(":")[0]
+
+
 def test_mach_warning_read_every_n_steps_names_the_step_it_passed():
     f = driven_box(divergence_check_every=50)
     passed = first_step_past(0.1)

@@ -68,6 +68,19 @@ void warnIfTooFast(FluidLattice& fluid) {
   if (PyErr_WarnEx(machWarningType, warning.c_str(), 1) != 0) throw py::error_already_set();
 }
 
+// Run what reads the flags, then issue the Mach warning that read left, also
+// when the same read found a blow-up (the warning first, then the error).
+template <class ReadsFlags>
+void warningsAfter(FluidLattice& fluid, ReadsFlags&& action) {
+  try {
+    action();
+  } catch (const DivergenceError&) {
+    warnIfTooFast(fluid);
+    throw;
+  }
+  warnIfTooFast(fluid);
+}
+
 void bindLbm(py::module_& m) {
   // A RuntimeWarning, so `warnings.simplefilter("error", MachWarning)` can
   // turn it into a stop.
@@ -200,10 +213,7 @@ void bindLbm(py::module_& m) {
       .def("step",
            [](FluidLattice& f, long long n) {
              if (n < 0) throw std::invalid_argument("n = " + std::to_string(n) + " steps must be >= 0");
-             rockscour::binding::runInterruptibly(n, true, [&] {
-               f.step(1);
-               warnIfTooFast(f);
-             });
+             rockscour::binding::runInterruptibly(n, true, [&] { warningsAfter(f, [&] { f.step(1); }); });
            },
            py::arg("n") = 1,
            "Advance n steps. Raises DivergenceError (.step, .cell: where the flow blew up, density or "
@@ -211,10 +221,7 @@ void bindLbm(py::module_& m) {
            "steps); warns (MachWarning) once when a cell first passes max_mach; "
            "Ctrl-C stops it after a whole step (KeyboardInterrupt).")
       .def("check_divergence",
-           [](FluidLattice& f) {
-             f.checkDivergence();
-             warnIfTooFast(f);
-           },
+           [](FluidLattice& f) { warningsAfter(f, [&] { f.checkDivergence(); }); },
            "Read the divergence and Mach flags now (step() reads them every divergence_check_every "
            "steps): raises DivergenceError for the earliest step since the last read with a diverged cell.")
       .def("set_solid", [](FluidLattice& f, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
