@@ -17,7 +17,7 @@ kind reads each of the two population buffers equally often; medians over
 the step pairs. Share = coupling / fluid.
 Targets: <= 20 % at 100 blocks (issue 5), <= 15 % (issue 17).
 
-    /usr/bin/python3 bench/coupling_cost.py [--threads 2] [--quick]
+    /usr/bin/python3 bench/coupling_cost.py [--threads 2] [--quick] [--layout bed]
 """
 import argparse
 import time
@@ -36,7 +36,11 @@ def hexahedron(rng, size):
     return normals, size / 2 * rng.uniform(0.8, 1.2, 6)
 
 
-def run(threads, shape, counts, windows, steps):
+LAYOUTS = {"spread": "centres uniform over the grid",
+           "bed": "centres uniform over the lowest quarter of the grid (along z), as a bed of blocks under water"}
+
+
+def run(threads, shape, counts, windows, steps, layout="spread"):
     _core = common.core()
     from rockscour.fluid import Fluid
     rng = np.random.RandomState(3)
@@ -51,6 +55,8 @@ def run(threads, shape, counts, windows, steps):
             c.add_polyhedron(block.normals, block.distances_from_centroid)
             volumes += block.volume
         x = rng.uniform(0, 1, (n, 3)) * np.array(shape)
+        if layout == "bed":
+            x[:, 2] *= 0.25
         q = rng.normal(size=(n, 4))
         q /= np.linalg.norm(q, axis=1)[:, None]
         v = rng.uniform(-0.01, 0.01, (n, 3))
@@ -109,7 +115,7 @@ def run(threads, shape, counts, windows, steps):
         # (steal); with one thread it is the robust measure (with two, barrier
         # spinning is counted).
         cpu_fluid, cpu_cover, cpu_psm, _ = medians(cpu)
-        rows.append({"blocks": n, "solid_volume_fraction": volumes / np.prod(shape),
+        rows.append({"blocks": n, "layout": layout, "solid_volume_fraction": volumes / np.prod(shape),
                      "covered_cells": int(c.covered_cells), "fluid_ms": 1e3 * fluid, "coverage_ms": 1e3 * cover,
                      "prefetch": prefetch, "psm_ms": 1e3 * psm, "share_coverage": cover / fluid, "share_psm": psm / fluid,
                      "share": (cover + psm) / fluid,
@@ -128,18 +134,23 @@ def run(threads, shape, counts, windows, steps):
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     common.add_common_args(p, threads_default=2)
+    p.add_argument("--layout", choices=sorted(LAYOUTS), default="spread",
+                   help="where the blocks are: " + "; ".join(f"{k}: {v}" for k, v in LAYOUTS.items()))
     args = p.parse_args()
     common.ensure_threads(args.threads)
     shape = (64, 64, 32) if args.quick else (128, 128, 64)
     counts = (1, 10, 100) if args.quick else (1, 100, 1000)
-    rows = run(args.threads, shape, counts, windows=3 if args.quick else 8, steps=5 if args.quick else 10)
+    rows = run(args.threads, shape, counts, windows=3 if args.quick else 8, steps=5 if args.quick else 10,
+               layout=args.layout)
     common.print_table(rows, [("blocks", "blocks", "d"), ("solid_volume_fraction", "solid fraction", ".3f"),
                               ("covered_cells", "covered cells", "d"), ("fluid_ms", "fluid [ms]", ".2f"),
                               ("coverage_ms", "coverage [ms]", ".2f"), ("psm_ms", "PSM [ms]", ".2f"),
                               ("share", "share", ".3f"), ("cpu_share", "CPU-time share", ".3f")],
                        title="coupling cost per fluid step")
-    json_path, _ = common.out_paths(f"coupling_cost_{args.threads}t", args.out, args.quick)
+    suffix = "" if args.layout == "spread" else f"_{args.layout}"
+    json_path, _ = common.out_paths(f"coupling_cost_{args.threads}t{suffix}", args.out, args.quick)
     common.write_json(json_path.stem, {"threads": args.threads, "shape": shape, "block_size_cells": 6, "rows": rows,
+                                       "layout": LAYOUTS[args.layout],
                                        "target": "share <= 0.15 at 100 blocks (issue 17; 0.20 in issue 5)"},
                       json_path)
 

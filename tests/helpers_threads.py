@@ -3,7 +3,7 @@ builds a scene, runs it and prints one JSON line with the thread count Kokkos
 uses and sha256 digests of the resulting state. `run(scene, threads)` is the
 parent side.
 
-usage: python helpers_threads.py walls|periodic|blocks [steps]
+usage: python helpers_threads.py walls|periodic|blocks|bed [steps]
 """
 import hashlib
 import json
@@ -92,6 +92,38 @@ def blocks_run(steps):
             "finite": bool(np.isfinite(state).all())}
 
 
+def bed_run(steps):
+    """Moving blocks lying in the lower half of a periodic fluid (a bed): the
+    threads' parts of the lines are cut by cost there, not into equal halves."""
+    from rockscour.fluid import Fluid
+    rng = np.random.default_rng(7)
+    shape = (24, 20, 32)
+    fluid = Fluid(shape, dx=1.0, nu=0.1 / 3, rho=1.0, dt=1.0)
+    coupling = fluid.couple()
+    n = 12
+    cube = np.vstack([np.eye(3), -np.eye(3)])
+    for _ in range(n):
+        normals = cube + rng.uniform(-0.2, 0.2, cube.shape)
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        coupling.add_polyhedron(normals, 2.5 * rng.uniform(0.8, 1.2, 6))
+    x = rng.uniform(0, 1, (n, 3)) * np.array(shape) * (1, 1, 0.5)
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    v = rng.uniform(-0.01, 0.01, (n, 3))
+    w = rng.uniform(-0.003, 0.003, (n, 3))
+    loads = []
+    for _ in range(steps):
+        x = (x + v) % np.array(shape)
+        coupling.set_states(x, q, v, w)
+        coupling.advance(1)
+        loads.append(np.hstack([coupling.forces, coupling.torques]))
+    loads = np.array(loads)
+    return {"scene": "bed", "steps": fluid.lattice.steps, "concurrency": kokkos_info()["concurrency"],
+            "covered_cells": coupling.covered_cells, "sha256": digest(fluid.lattice.populations()),
+            "loads_sha256": digest(loads), "loads": loads.tolist(),
+            "finite": bool(np.isfinite(loads).all())}
+
+
 def digest(a):
     return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 
@@ -101,6 +133,9 @@ def main():
     steps = int(sys.argv[2]) if len(sys.argv) > 2 else 50
     if name == "blocks":
         print(json.dumps(blocks_run(steps * 160)))
+        return
+    if name == "bed":
+        print(json.dumps(bed_run(steps)))
         return
     L = scene(name)
     initial = digest(L.populations())

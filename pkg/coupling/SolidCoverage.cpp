@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "pkg/common/Divide.hpp"
 #include "pkg/common/Pack.hpp"
 #include "pkg/common/Require.hpp"
 #include "pkg/coupling/CouplingParameters.hpp"
@@ -133,6 +132,7 @@ long long SolidCoverage::cover(Body& body) const {
   }
   body.cell.clear();
   body.fraction.clear();
+  body.runs.clear();
   if (lo[0] > hi[0] || lo[1] > hi[1] || lo[2] > hi[2]) return 0;
   const int bx = hi[0] - lo[0] + 1, by = hi[1] - lo[1] + 1, bz = hi[2] - lo[2] + 1;
   std::vector<double> box(std::size_t(bx) * by * bz, 0.0);
@@ -249,11 +249,14 @@ long long SolidCoverage::cover(Body& body) const {
     for (int j = 0; j < by; ++j) {
       const double* row = &box[(std::size_t(k) * by + j) * bx];
       const long long base = nx * wy[j] + nxy * wz[k];
+      const int begin = int(body.cell.size());
       for (int i = 0; i < bx; ++i) {
         if (row[i] <= 0) continue;
         body.cell.push_back(base + wx[i]);
         body.fraction.push_back(std::min(row[i], 1.0));
       }
+      if (int(body.cell.size()) > begin)
+        body.runs.push_back({wy[j] + grid_.cells[1] * wz[k], begin, int(body.cell.size()) - begin});
     }
   return (long long)box.size();
 }
@@ -261,64 +264,97 @@ long long SolidCoverage::cover(Body& body) const {
 void SolidCoverage::merge() {
   constexpr int slots = lbm::kSolidsPerCell;
   // Every body's (cell, fraction) sorted by cell, the order the fluid lattice
-  // takes: a counting sort by x-line, then each line's few items sorted by
-  // cell. Both sorts are stable, so a cell's bodies stay in body order, the
-  // order its slots are filled in. (No dense map of the grid: its lookups,
-  // scattered over 4 bytes per grid cell, had cost as much as the chords.)
+  // takes: a counting sort by x-line of the bodies' runs (a body's cells of
+  // one x-line), then each line's few items sorted by cell. Runs are placed
+  // in body order and both sorts are stable, so a cell's bodies stay in body
+  // order, the order its slots are filled in. (No dense map of the grid: its
+  // lookups, scattered over 4 bytes per grid cell, had cost as much as the
+  // chords.) Only the placing of the runs is serial: a few per body and line.
   const long long lines = (long long)grid_.cells[1] * grid_.cells[2];
-  const FixedDivisor perLine(grid_.cells[0]);
+  const int n = size();
   itemStart_.assign(lines + 1, 0);
-  long long items = 0;
-  for (const Body& body : bodies_) {
-    for (long long c : body.cell) ++itemStart_[perLine.quotient(c) + 1];
-    items += (long long)body.cell.size();
+  runStart_.resize(n + 1);
+  runStart_[0] = 0;
+  for (int b = 0; b < n; ++b) {
+    for (const Body::Run& run : bodies_[b].runs) itemStart_[run.line + 1] += run.count;
+    runStart_[b + 1] = runStart_[b] + (long long)bodies_[b].runs.size();
   }
   for (long long l = 0; l < lines; ++l) itemStart_[l + 1] += itemStart_[l];
   cursor_.assign(itemStart_.begin(), itemStart_.end() - 1);
-  items_.resize(items);
-  for (int b = 0; b < size(); ++b) {
-    const Body& body = bodies_[b];
-    for (std::size_t e = 0; e < body.cell.size(); ++e)
-      items_[cursor_[perLine.quotient(body.cell[e])]++] = {body.cell[e], b, body.fraction[e]};
+  runPlace_.resize(runStart_[n]);
+  for (int b = 0; b < n; ++b) {
+    long long* place = &runPlace_[runStart_[b]];
+    for (const Body::Run& run : bodies_[b].runs) {
+      *place++ = cursor_[run.line];
+      cursor_[run.line] += run.count;
+    }
   }
-  const auto byCell = [](const Item& a, const Item& b) { return a.cell < b.cell; };
-
-  // One entry per distinct cell; a cell covered by more bodies than slots
-  // keeps the largest fractions.
-  cells_.clear();
-  slotBodies_.clear();
-  slotFractions_.clear();
+  const long long items = itemStart_[lines];
+  items_.resize(items);
   entryStart_.resize(lines + 1);
-  overflow_ = 0;
-  for (long long l = 0; l < lines; ++l) {
-    entryStart_[l] = (long long)cells_.size();
-    const auto first = items_.begin() + itemStart_[l], last = items_.begin() + itemStart_[l + 1];
-    if (!std::is_sorted(first, last, byCell)) std::stable_sort(first, last, byCell);
-    for (auto item = first; item != last; ++item) {
-      if (cells_.empty() || cells_.back() != item->cell) {
-        cells_.push_back(item->cell);
-        slotBodies_.insert(slotBodies_.end(), slots, -1);
-        slotFractions_.insert(slotFractions_.end(), slots, 0.0);
+  const auto byCell = [](const Item& a, const Item& b) { return a.cell < b.cell; };
+  long long overflow = 0;
+#pragma omp parallel if (items > 4096)
+  {
+#pragma omp for schedule(dynamic)
+    for (int b = 0; b < n; ++b) {
+      const Body& body = bodies_[b];
+      const long long* place = &runPlace_[runStart_[b]];
+      for (const Body::Run& run : body.runs) {
+        Item* to = &items_[*place++];
+        for (int e = run.begin; e < run.begin + run.count; ++e) *to++ = {body.cell[e], b, body.fraction[e]};
       }
-      int* ids = &slotBodies_[slotBodies_.size() - slots];
-      double* eps = &slotFractions_[slotFractions_.size() - slots];
-      int target = -1;
-      for (int s = 0; s < slots && target < 0; ++s)
-        if (ids[s] < 0) target = s;
-      if (target < 0) {  // full: the smallest fraction gives way to a larger one
-        int smallest = 0;
-        for (int s = 1; s < slots; ++s)
-          if (eps[s] < eps[smallest]) smallest = s;
-        if (item->fraction > eps[smallest]) target = smallest;
-        ++overflow_;
-      }
-      if (target >= 0) {
-        ids[target] = item->body;
-        eps[target] = item->fraction;
+    }
+    // Each line's items sorted, and its distinct cells counted (its entries).
+#pragma omp for schedule(dynamic, 64)
+    for (long long l = 0; l < lines; ++l) {
+      const auto first = items_.begin() + itemStart_[l], last = items_.begin() + itemStart_[l + 1];
+      if (!std::is_sorted(first, last, byCell)) std::stable_sort(first, last, byCell);
+      long long entries = 0;
+      for (auto item = first; item != last; ++item) entries += item == first || item->cell != (item - 1)->cell;
+      entryStart_[l + 1] = entries;
+    }
+#pragma omp single
+    {
+      entryStart_[0] = 0;
+      for (long long l = 0; l < lines; ++l) entryStart_[l + 1] += entryStart_[l];
+      const std::size_t m = std::size_t(entryStart_[lines]);
+      cells_.resize(m);
+      slotBodies_.resize(m * slots);
+      slotFractions_.resize(m * slots);
+    }
+    // One entry per distinct cell; a cell covered by more bodies than slots
+    // keeps the largest fractions.
+#pragma omp for schedule(dynamic, 64) reduction(+ : overflow)
+    for (long long l = 0; l < lines; ++l) {
+      long long entry = entryStart_[l] - 1;
+      for (long long i = itemStart_[l]; i < itemStart_[l + 1]; ++i) {
+        const Item& item = items_[i];
+        if (entry < entryStart_[l] || cells_[entry] != item.cell) {
+          cells_[++entry] = item.cell;
+          std::fill_n(&slotBodies_[entry * slots], slots, -1);
+          std::fill_n(&slotFractions_[entry * slots], slots, 0.0);
+        }
+        int* ids = &slotBodies_[entry * slots];
+        double* eps = &slotFractions_[entry * slots];
+        int target = -1;
+        for (int s = 0; s < slots && target < 0; ++s)
+          if (ids[s] < 0) target = s;
+        if (target < 0) {  // full: the smallest fraction gives way to a larger one
+          int smallest = 0;
+          for (int s = 1; s < slots; ++s)
+            if (eps[s] < eps[smallest]) smallest = s;
+          if (item.fraction > eps[smallest]) target = smallest;
+          ++overflow;
+        }
+        if (target >= 0) {
+          ids[target] = item.body;
+          eps[target] = item.fraction;
+        }
       }
     }
   }
-  entryStart_[lines] = (long long)cells_.size();
+  overflow_ = overflow;
   markBuried();
 }
 

@@ -76,6 +76,11 @@ class SolidCoverage {
     bool covered = false;
     std::vector<long long> cell;  // global cell indices
     std::vector<double> fraction;
+    struct Run {                  // the body's cells of one x-line: cell[begin .. begin + count - 1]
+      long long line;
+      int begin, count;
+    };
+    std::vector<Run> runs;        // in the order of `cell`
   };
   int addBody(Body&& body);  // refuses a body wider than a periodic length
   long long cover(Body& body) const;  // returns cells examined
@@ -96,6 +101,7 @@ class SolidCoverage {
   };
   std::vector<Item> items_;                          // scratch of merge: every body's cells, sorted by cell
   std::vector<long long> itemStart_, cursor_;        // scratch of merge: items of x-line l from itemStart_[l]
+  std::vector<long long> runStart_, runPlace_;       // scratch of merge: body b's runs from runStart_[b], their items' place
   std::vector<long long> entryStart_;                // entries of x-line l: entryStart_[l] .. entryStart_[l + 1] - 1
   long long overflow_ = 0, examined_ = 0;
   bool merged_ = false;  // merge() has run once (after that, an update where nothing moved keeps its result)

@@ -23,6 +23,8 @@ constexpr long long noCell = LLONG_MAX;
 const char* faceNames[numFaces] = {"x-", "x+", "y-", "y+", "z-", "z+"};
 
 using HostRange = launch_detail::CellRange;  // FluidStepLaunch.hpp
+// Host-side loops over host data (std::vector, host mirrors), on the host's threads.
+using HostLoop = Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace, Kokkos::IndexType<long long>>;
 
 template <class View>
 auto toHost(const View& v) {
@@ -570,26 +572,47 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
   // One pass checks the entries without a branch per value (this runs over
   // every covered cell each step; the check with its branches and the copy
   // below took 1.6 ms per step at 38 000 covered cells on 1 thread) and finds
-  // where each x-line's entries start; only if some entry is wrong a second
-  // pass finds the first one for the message. Nothing is copied before the
-  // whole coverage passed: a refused one leaves the lattice as it was.
+  // where each x-line's entries start; the host's threads take a contiguous
+  // part of the entries each. Only if some entry is wrong a second pass finds
+  // the first one for the message. Nothing is copied before the whole
+  // coverage passed: a refused one leaves the lattice as it was.
   lineStartHost_.resize(lines + 1);
-  long long line = 0, lineEnd = nx;  // the cells of line `line` lie below lineEnd
-  lineStartHost_[0] = 0;
-  bool ok = true;
-  long long previous = -1;
-  for (std::size_t e = 0; e < m; ++e) {
-    const long long cell = cells[e];
-    // Ascending, so distinct: each covered cell is updated by one work item.
-    ok &= (cell > previous) & (cell < n);
-    previous = cell;
-    if (!ok) break;  // the line search below needs ascending cells
-    for (; cell >= lineEnd; lineEnd += nx) lineStartHost_[++line] = int(e);
-  }
-  bool slotsOk = true;
-  for (std::size_t k = 0; k < m * kSolidsPerCell; ++k)  // NaN fails both fraction tests
-    slotsOk &= (bodies[k] >= -1) & (bodies[k] < bodyCount) & (fractions[k] >= Real(0)) & (fractions[k] <= Real(1));
-  ok &= slotsOk;
+  int* lineStart = lineStartHost_.data();
+  const int parts = std::max(1, Kokkos::DefaultHostExecutionSpace().concurrency());
+  const auto partBegin = [&](long long part) { return std::size_t(m * part / parts); };
+  long long wrong = 0;
+  Kokkos::parallel_reduce(
+      "lbm_check_solid_coverage", HostLoop(0, parts),
+      [&, n, nx, bodyCount](const long long part, long long& bad) {  // (sizes by value: no reloads after each store)
+        const std::size_t begin = partBegin(part), end = partBegin(part + 1);
+        if (begin == end) return;
+        const long long* cellOf = cells.data();
+        const int* bodyOf = bodies.data();
+        const Real* fractionOf = fractions.data();
+        long long previous = begin ? cellOf[begin - 1] : -1;
+        if (previous < -1 || previous >= n) {  // entry begin - 1 is wrong, and its part says so
+          ++bad;
+          return;
+        }
+        // The lines after the previous entry's get their first entry here.
+        long long line = previous < 0 ? 0 : previous / nx, lineEnd = (line + 1) * nx;
+        if (previous < 0) lineStart[0] = 0;
+        bool ok = true;
+        for (std::size_t e = begin; e < end; ++e) {
+          const long long cell = cellOf[e];
+          // Ascending, so distinct: each covered cell is updated by one work item.
+          ok &= (cell > previous) & (cell < n);
+          previous = cell;
+          if (!ok) break;  // the line search below needs ascending cells
+          for (; cell >= lineEnd; lineEnd += nx) lineStart[++line] = int(e);
+        }
+        bool slotsOk = true;
+        for (std::size_t k = begin * kSolidsPerCell; k < end * kSolidsPerCell; ++k)  // NaN fails both fraction tests
+          slotsOk &= (bodyOf[k] >= -1) & (bodyOf[k] < bodyCount) & (fractionOf[k] >= Real(0)) & (fractionOf[k] <= Real(1));
+        bad += !(ok && slotsOk);
+      },
+      wrong);
+  const bool ok = wrong == 0;
   if (!ok) {
     for (std::size_t e = 0; e < m; ++e) {
       if (!(cells[e] >= 0 && cells[e] < n && (e == 0 || cells[e] > cells[e - 1])))
@@ -608,7 +631,28 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
     }
     require(false, "solid coverage refused");  // not reached: the scan above names the entry
   }
-  while (line < lines) lineStartHost_[++line] = int(m);
+  for (long long l = m ? cells[m - 1] / nx + 1 : 0; l <= lines; ++l) lineStart[l] = int(m);
+  // Parts of the x-lines of about equal cost, one per host thread: covered
+  // cells cost more than plain ones and lie where the bodies are (a bed of
+  // blocks in the lowest planes would be one thread's equal share of the
+  // lines). Fixed for a given coverage, so the loads' sums over the threads
+  // are too, run to run.
+  if constexpr (lineWiseLoops) {
+    // A covered cell's blend adds about 2.5 plain cell updates (AMD EPYC: a pack of
+    // 4 cells, 2.6 of them covered, cost about 2.6 plain packs; Intel Xeon: 380 ns
+    // per covered cell against 140 ns per cell update). Cutting by 2.5 or 4 balanced
+    // a 100-block step on 2 threads equally well, by 0, 1 or 10 less (benchmarks.md §8).
+    constexpr double coveredCellCost = 2.5;
+    const int threads = std::max(1, ExecSpace().concurrency());
+    const double total = double(lines) * nx + coveredCellCost * double(m);
+    solidParts_.assign(threads + 1, lines);
+    solidParts_[0] = 0;
+    double cost = 0;
+    for (long long l = 0, part = 1; l < lines && part < threads; ++l) {
+      cost += double(nx) + coveredCellCost * double(lineStart[l + 1] - lineStart[l]);
+      while (part < threads && cost >= total * double(part) / threads) solidParts_[part++] = l + 1;
+    }
+  }
   // Kept between calls and grown by half when short: a moving scene re-covers
   // every step, and allocating (and zero-filling) device views each time
   // would cost more than the coverage itself.
@@ -630,15 +674,16 @@ void FluidLattice::setSolidCoverage(const std::vector<long long>& cells, const s
   auto fh = Kokkos::create_mirror_view(solidFractionsView_);
   auto uh = Kokkos::create_mirror_view(buriedView_);
   auto lh = Kokkos::create_mirror_view(lineStartView_);
-  for (std::size_t e = 0; e < m; ++e) {
-    ch(e) = cells[e];
-    uh(e) = buried.empty() ? 0 : buried[e];
-    for (int s = 0; s < kSolidsPerCell; ++s) {
-      bh(e, s) = bodies[e * kSolidsPerCell + s];
-      fh(e, s) = fractions[e * kSolidsPerCell + s];
-    }
-  }
-  for (long long l = 0; l <= lines; ++l) lh(l) = lineStartHost_[l];
+  // (The host views are contiguous, entries and slots as in the vectors.)
+  Kokkos::parallel_for("lbm_copy_solid_coverage", HostLoop(0, parts), [&](const long long part) {
+    const std::size_t begin = partBegin(part), end = partBegin(part + 1), K = kSolidsPerCell;
+    std::copy(cells.begin() + begin, cells.begin() + end, ch.data() + begin);
+    std::copy(bodies.begin() + K * begin, bodies.begin() + K * end, bh.data() + K * begin);
+    std::copy(fractions.begin() + K * begin, fractions.begin() + K * end, fh.data() + K * begin);
+    if (buried.empty()) std::fill(uh.data() + begin, uh.data() + end, std::uint8_t(0));
+    else std::copy(buried.begin() + begin, buried.begin() + end, uh.data() + begin);
+  });
+  for (long long l = 0; l <= lines; ++l) lh(l) = lineStart[l];
   Kokkos::deep_copy(coveredCellsView_, ch);
   Kokkos::deep_copy(coveringBodiesView_, bh);
   Kokkos::deep_copy(solidFractionsView_, fh);

@@ -218,6 +218,9 @@ class FluidLattice {
   RigidMotionViews<Real> motion_;
   int solidBodies_ = 0;
   std::vector<int> lineStartHost_;  // scratch of setSolidCoverage: first entry of each x-line
+  // With moving solids on host threads, thread t steps x-lines solidParts_[t]
+  // .. solidParts_[t + 1] - 1 (setSolidCoverage: parts of about equal cost).
+  std::vector<long long> solidParts_;
   // mutable: solidLoads() sums the scatter copies into loadSum_ when read.
   mutable SolidLoadView loadSum_;
   mutable SolidLoadScatter loadScatter_;

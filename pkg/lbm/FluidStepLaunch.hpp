@@ -15,6 +15,17 @@ namespace rockscour::lbm {
 
 namespace launch_detail {
 using CellRange = Kokkos::RangePolicy<ExecSpace, Kokkos::IndexType<long long>>;
+// Host threads step parts of the x-lines, part t lines bounds[t] ..
+// bounds[t + 1] - 1 in order, one part per work item (FluidLattice's
+// solidParts_: of about equal cost with moving solids).
+template <class Kernel>
+struct LineParts {
+  Kernel kernel;
+  const long long* bounds;
+  void operator()(const long long part) const {
+    for (long long line = bounds[part]; line < bounds[part + 1]; ++line) kernel(line);
+  }
+};
 }
 
 template <class Collision, bool... Chosen>
@@ -67,7 +78,11 @@ void FluidLattice::launch() {
     configureFluidKernel(k);
     k.solids = {coverage_, motion_, Real(settings_.tau - 0.5), settings_.solidWeighting, settings_.solidOperator,
                 loadScatter_};
-    Kokkos::parallel_for("lbm_stream_collide_solids", launch_detail::CellRange(0, items), k);
+    if constexpr (lineWiseLoops)
+      Kokkos::parallel_for("lbm_stream_collide_solids", launch_detail::CellRange(0, (long long)solidParts_.size() - 1),
+                           launch_detail::LineParts<decltype(k)>{k, solidParts_.data()});
+    else
+      Kokkos::parallel_for("lbm_stream_collide_solids", launch_detail::CellRange(0, items), k);
     ++loadSteps_;
   } else {
     StreamCollideKernel<Real, Collision, Forcing, LES, Walls> k;
