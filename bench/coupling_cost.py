@@ -26,16 +26,6 @@ import numpy as np
 
 import common
 
-CUBE = np.vstack([np.eye(3), -np.eye(3)])
-
-
-def hexahedron(rng, size):
-    """Planes of an irregular convex hexahedron about `size` cells across (about its centroid)."""
-    normals = CUBE + rng.uniform(-0.2, 0.2, CUBE.shape)
-    normals /= np.linalg.norm(normals, axis=1)[:, None]
-    return normals, size / 2 * rng.uniform(0.8, 1.2, 6)
-
-
 LAYOUTS = {"spread": "centres uniform over the grid",
            "bed": "centres uniform over the lowest quarter of the grid (along z), as a bed of blocks under water"}
 
@@ -43,6 +33,7 @@ LAYOUTS = {"spread": "centres uniform over the grid",
 def run(threads, shape, counts, windows, steps, layout="spread"):
     _core = common.core()
     from rockscour.fluid import Fluid
+    from rockscour.validation.coupling_cases import random_hexahedron
     rng = np.random.RandomState(3)
     rows = []
     for n in counts:
@@ -50,7 +41,7 @@ def run(threads, shape, counts, windows, steps, layout="spread"):
         c = coupled.couple()
         volumes = 0.0
         for _ in range(n):
-            normals, offsets = hexahedron(rng, 6.0)
+            normals, offsets = random_hexahedron(rng, 6.0)
             block = _core.ConvexBlock.from_planes(normals, list(offsets))
             c.add_polyhedron(block.normals, block.distances_from_centroid)
             volumes += block.volume

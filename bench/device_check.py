@@ -60,13 +60,13 @@ def taylor_green_initial():
 
 def coupled_bodies(rng_seed=3):
     """bench/coupling_cost.py's 100 blocks: planes, poses and motions, drawn in its order."""
-    import coupling_cost
     _core = common.core()
+    from rockscour.validation.coupling_cases import random_hexahedron
     shape, n = COUPLED["shape"], COUPLED["blocks"]
     rng = np.random.RandomState(rng_seed)
     planes = []
     for _ in range(n):
-        normals, offsets = coupling_cost.hexahedron(rng, 6.0)
+        normals, offsets = random_hexahedron(rng, 6.0)
         block = _core.ConvexBlock.from_planes(normals, list(offsets))
         planes.append((np.asarray(block.normals), np.asarray(block.distances_from_centroid)))
     x = rng.uniform(0, 1, (n, 3)) * np.array(shape)

@@ -96,16 +96,14 @@ def bed_run(steps):
     """Moving blocks lying in the lower half of a periodic fluid (a bed): the
     threads' parts of the lines are cut by cost there, not into equal halves."""
     from rockscour.fluid import Fluid
+    from rockscour.validation.coupling_cases import random_hexahedron
     rng = np.random.default_rng(7)
     shape = (24, 20, 32)
     fluid = Fluid(shape, dx=1.0, nu=0.1 / 3, rho=1.0, dt=1.0)
     coupling = fluid.couple()
     n = 12
-    cube = np.vstack([np.eye(3), -np.eye(3)])
     for _ in range(n):
-        normals = cube + rng.uniform(-0.2, 0.2, cube.shape)
-        normals /= np.linalg.norm(normals, axis=1)[:, None]
-        coupling.add_polyhedron(normals, 2.5 * rng.uniform(0.8, 1.2, 6))
+        coupling.add_polyhedron(*random_hexahedron(rng, 5.0))
     x = rng.uniform(0, 1, (n, 3)) * np.array(shape) * (1, 1, 0.5)
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1)[:, None]

@@ -414,6 +414,15 @@ def irregular_hexahedron():
     return np.array(block.normals), np.array(block.distances_from_centroid) * scale
 
 
+def random_hexahedron(rng, size):
+    """Planes (unit normals, offsets about the centre) of an irregular convex hexahedron
+    about ``size`` cells across, drawn from ``rng``: the cube's normals tilted by up to
+    0.2, offsets size/2 x 0.8..1.2 (the coupling benchmark's and thread test's blocks)."""
+    normals = np.vstack([np.eye(3), -np.eye(3)]) + rng.uniform(-0.2, 0.2, (6, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return normals, size / 2 * rng.uniform(0.8, 1.2, 6)
+
+
 # --------------------------------------------------------------------------- e. hydrostatics
 
 def body_of(shape, size):
